@@ -1,0 +1,97 @@
+"""Typed values that cross module boundaries (named tuples: the hot loop reads them).
+
+Every vector here is in the paper frame (firmware_sim.frames): ground x north, y west,
+z up; body forward-left-up; angles phi (roll), theta, psi as the paper defines them.
+A NaN in a setpoint field means "not commanded" (see PositionSetpoint).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+NAN = math.nan
+
+
+class Estimate(NamedTuple):
+    """What the firmware believes about the vehicle [SI; paper frame]."""
+    x_m: float
+    y_m: float
+    z_m: float
+    vx_m_s: float
+    vy_m_s: float
+    vz_m_s: float
+    phi_rad: float
+    theta_rad: float
+    psi_rad: float
+    wx_rad_s: float   # body rates, paper body frame (forward-left-up)
+    wy_rad_s: float
+    wz_rad_s: float
+
+
+class SensorSample(NamedTuple):
+    """What the hardware layer hands the firmware each physics tick."""
+    t_us: int
+    estimate: Estimate          # navigation solution (truth plus configured noise)
+    on_ground: bool             # contact switch: the plant's ground-contact flag
+    battery_v: float            # NaN when no battery is modelled
+
+
+class PositionSetpoint(NamedTuple):
+    """Input of the position loop (eq. 45) [SI; paper frame].
+
+    Per axis: a finite position holds that position with the velocity as feed-forward;
+    a NaN position makes the axis a velocity loop on the given velocity. Accelerations are
+    feed-forward (NOTES erratum 8). psi NaN means yaw-rate control with psi_rate.
+    """
+    x_m: float = NAN
+    y_m: float = NAN
+    z_m: float = NAN
+    vx_m_s: float = 0.0
+    vy_m_s: float = 0.0
+    vz_m_s: float = 0.0
+    ax_m_s2: float = 0.0
+    ay_m_s2: float = 0.0
+    az_m_s2: float = 0.0
+    psi_rad: float = NAN
+    psi_rate_rad_s: float = 0.0
+
+
+class AttitudeSetpoint(NamedTuple):
+    """Output of the position loop / input of the attitude loop (eq. 44 -> eq. 46).
+
+    psi NaN means yaw-rate control with psi_rate. thrust_n is U1 [N].
+    """
+    phi_rad: float
+    theta_rad: float
+    psi_rad: float
+    psi_rate_rad_s: float
+    thrust_n: float
+
+
+class VirtualInputs(NamedTuple):
+    """U1..U4 of eq. 38: collective thrust [N] and body torques [N m] (paper body frame)."""
+    u1_n: float
+    u2_nm: float
+    u3_nm: float
+    u4_nm: float
+
+
+class MotorCommand(NamedTuple):
+    """Commanded rotor speeds squared [(rad/s)^2], rotors 1..4 of the '+' frame (eq. 41)."""
+    w1_sq: float
+    w2_sq: float
+    w3_sq: float
+    w4_sq: float
+
+
+class Saturation(NamedTuple):
+    """Which virtual input the mixer had to limit: +1 at its upper limit, -1 lower, 0 free.
+
+    Fed back to the PID integrators (anti-windup)."""
+    u1: int
+    u2: int
+    u3: int
+    u4: int
+
+
+NO_SATURATION = Saturation(0, 0, 0, 0)
