@@ -34,6 +34,7 @@ class SensorSample(NamedTuple):
     estimate: Estimate          # navigation solution (truth plus configured noise)
     on_ground: bool             # contact switch: the plant's ground-contact flag
     battery_v: float            # NaN when no battery is modelled
+    battery_a: float            # current drawn [A]; NaN when no battery is modelled
 
 
 class PositionSetpoint(NamedTuple):
