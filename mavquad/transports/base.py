@@ -1,0 +1,116 @@
+"""What every link (UDP, TCP, serial) shares: peers, one `Channel` per peer, fan-out.
+
+A link owns its sockets or port and knows who its peers are; it hands the runtime decoded
+messages tagged with a peer key and packs what the runtime sends, once per peer (each
+peer has its own MAVLink sequence and signing state). Nothing here blocks: sockets are
+non-blocking and the runtime selects on `fds()`.
+"""
+from __future__ import annotations
+
+from typing import Callable, Hashable, Iterable, NamedTuple
+
+from mavquad.transports.channel import Channel
+from mavquad.transports.url import LinkSpec
+
+
+class LinkError(OSError):
+    """A link that cannot be opened (port in use, missing device...): one-line reason."""
+
+
+class Received(NamedTuple):
+    """What one read produced for one peer."""
+    key: Hashable          # the peer within its link (address, connection id...)
+    msgs: list             # decoded pymavlink messages (valid ones only)
+    errors: int            # bad packets in this read (garbage, CRC, truncated, UNKNOWN_n)
+
+
+class Link:
+    """Base class: subclasses open the port, implement `fds`, `read`, `_write`, `close`."""
+
+    stream = False         # TCP and serial keep parser state between reads
+
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+        self.spec = spec
+        self.sysid = sysid
+        self.link_id = link_id
+        self._channels: dict[Hashable, Channel] = {}
+        self._signing_key: bytes | None = None
+        self._allow_unsigned: Callable[[int], bool] | None = None
+        self.gone: list[Hashable] = []      # peers that left since the runtime last looked
+        self.bytes_out = 0
+        self.bytes_dropped = 0              # could not be written (slow reader, no station)
+
+    # --- subclass interface -------------------------------------------------------------
+    def fds(self) -> list:
+        """Objects with fileno() (or ints) to select on for reading."""
+        raise NotImplementedError
+
+    def read(self, fd) -> list[Received]:
+        """Read what `fd` has (never blocks)."""
+        raise NotImplementedError
+
+    def _write(self, key: Hashable, data: bytes) -> None:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        """The link as a URL with the port actually bound (for the start-up banner)."""
+        return str(self.spec)
+
+    def flush(self) -> None:
+        """Push buffered output (stream links); called once per loop iteration."""
+
+    # --- peers and channels -------------------------------------------------------------
+    def _new_channel(self) -> Channel:
+        ch = Channel(self.sysid, stream=self.stream, link_id=self.link_id)
+        if self._signing_key is not None:
+            ch.set_signing(self._signing_key, self._allow_unsigned)
+        return ch
+
+    def _add_peer(self, key: Hashable, channel: Channel | None = None) -> Channel:
+        ch = self._channels.get(key)
+        if ch is None:
+            ch = channel or self._new_channel()
+            self._channels[key] = ch
+        return ch
+
+    def _drop_peer(self, key: Hashable) -> None:
+        if self._channels.pop(key, None) is not None:
+            self.gone.append(key)
+
+    def peers(self) -> list[Hashable]:
+        return list(self._channels)
+
+    def channel(self, key: Hashable) -> Channel | None:
+        return self._channels.get(key)
+
+    def set_signing(self, key: bytes | None,
+                    allow_unsigned: Callable[[int], bool] | None = None) -> None:
+        """One key for the whole link: every peer signs with it (None switches it off)."""
+        self._signing_key = None if key is None else bytes(key)
+        self._allow_unsigned = allow_unsigned
+        for ch in self._channels.values():
+            ch.set_signing(self._signing_key, allow_unsigned)
+
+    @property
+    def signing_key(self) -> bytes | None:
+        return self._signing_key
+
+    # --- sending ------------------------------------------------------------------------
+    def send(self, msg, key: Hashable | None = None) -> bytes | None:
+        """Pack and send `msg` to one peer (`key`) or to every peer (None).
+
+        Returns the bytes of one packing (for the telemetry log), None if nobody got it."""
+        first = None
+        targets: Iterable[Hashable] = self._channels if key is None else (key,)
+        for k in list(targets):
+            ch = self._channels.get(k)
+            if ch is None:
+                continue
+            data = ch.encode(msg)
+            self._write(k, data)
+            if first is None:
+                first = data
+        return first

@@ -1,0 +1,134 @@
+"""`tcpin:HOST:PORT`: a TCP server; every connected client is a peer from the moment it
+connects (ArduPilot SITL's TCP port sends at once too) and is dropped when it closes, resets
+or stops reading for long enough to fill its buffer.
+"""
+from __future__ import annotations
+
+import errno
+import socket
+from typing import Hashable
+
+from mavquad.transports.base import Link, LinkError, Received
+from mavquad.transports.stream import StreamWriter
+from mavquad.transports.udp import _bind_error, _resolve
+from mavquad.transports.url import LinkSpec
+
+_MAX_CLIENTS = 16
+_RECV_BYTES = 65536
+
+
+class _Client:
+    def __init__(self, sock: socket.socket, addr):
+        self.sock = sock
+        self.addr = addr
+        self.writer = StreamWriter(self._send_some)
+        self.dead = False
+
+    def _send_some(self, data: bytes) -> int:
+        try:
+            return self.sock.send(data)
+        except (BlockingIOError, InterruptedError):
+            return 0
+        except OSError:
+            self.dead = True
+            return len(data)          # discard: the connection is gone
+
+
+class TcpInLink(Link):
+    stream = True
+
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+        super().__init__(spec, sysid, link_id)
+        addr = _resolve(spec.host, spec.port, spec.url or str(spec))
+        self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            self.server.bind(addr)
+            self.server.listen(8)
+        except OSError as e:
+            self.server.close()
+            raise _bind_error(spec.url or str(spec), e) from None
+        self.server.setblocking(False)
+        self._clients: dict[Hashable, _Client] = {}
+        self._by_fd: dict[int, Hashable] = {}
+        self._next_id = 0
+
+    def describe(self) -> str:
+        host, port = self.server.getsockname()[:2]
+        return f"tcpin:{host}:{port}"
+
+    def fds(self) -> list:
+        return [self.server] + [c.sock for c in self._clients.values()]
+
+    def read(self, fd) -> list[Received]:
+        if fd is self.server:
+            self._accept()
+            return []
+        key = self._by_fd.get(fd.fileno())
+        client = self._clients.get(key)
+        if client is None:
+            return []
+        try:
+            data = client.sock.recv(_RECV_BYTES)
+        except (BlockingIOError, InterruptedError):
+            return []
+        except OSError:
+            data = b""
+        if not data:                       # orderly close or reset
+            self._remove(key)
+            return []
+        msgs, errors = self._channels[key].decode(data)
+        return [Received(key, msgs, errors)]
+
+    def _accept(self) -> None:
+        while True:
+            try:
+                sock, addr = self.server.accept()
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError as e:
+                if e.errno in (errno.EMFILE, errno.ENFILE, errno.ENOBUFS, errno.ENOMEM):
+                    return
+                continue
+            if len(self._clients) >= _MAX_CLIENTS:
+                sock.close()
+                continue
+            sock.setblocking(False)
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            key = ("tcp", self._next_id, tuple(addr[:2]))
+            self._next_id += 1
+            self._clients[key] = _Client(sock, addr)
+            self._by_fd[sock.fileno()] = key
+            self._add_peer(key)
+
+    def _remove(self, key: Hashable) -> None:
+        client = self._clients.pop(key, None)
+        if client is None:
+            return
+        self._by_fd.pop(client.sock.fileno(), None)
+        try:
+            client.sock.close()
+        except OSError:
+            pass
+        self._drop_peer(key)
+
+    def _write(self, key: Hashable, data: bytes) -> None:
+        client = self._clients.get(key)
+        if client is None:
+            return
+        before = client.writer.dropped
+        client.writer.write(data)
+        self.bytes_dropped += client.writer.dropped - before
+        if client.dead:
+            self._remove(key)
+
+    def flush(self) -> None:
+        for key, client in list(self._clients.items()):
+            client.writer.flush()
+            if client.dead:
+                self._remove(key)
+
+    def close(self) -> None:
+        for key in list(self._clients):
+            self._remove(key)
+        self.server.close()

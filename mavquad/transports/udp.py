@@ -1,0 +1,188 @@
+"""UDP links: `udpout` (the vehicle speaks first to a station that listens) and `udpin`
+(the vehicle listens and answers every peer that writes, several at once).
+
+A datagram is decoded on its own; a sender becomes a peer only with a valid message
+(garbage and UNKNOWN_n ids never make one). On Linux an ICMP port-unreachable for a udpin
+peer (its socket closed) removes it at once through the socket error queue; a peer silent
+for `PEER_TIMEOUT_S` is forgotten too, so a client that goes away costs nothing.
+"""
+from __future__ import annotations
+
+import errno
+import socket
+import sys
+import time
+from typing import Hashable
+
+from mavquad.transports.base import Link, LinkError, Received
+from mavquad.transports.url import LinkSpec
+
+_IP_RECVERR = 11            # Linux <linux/in.h>; not exported by Python's socket module
+_MAX_DATAGRAM = 65535
+PEER_TIMEOUT_S = 300.0      # wall seconds without a datagram before a udpin peer is dropped
+_READS_PER_WAKEUP = 64      # bound the work one readable socket can cause per loop
+
+
+def _resolve(host: str, port: int, url: str) -> tuple[str, int]:
+    try:
+        info = socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
+    except socket.gaierror as e:
+        raise LinkError(f"{url}: cannot resolve host {host!r} ({e.strerror})") from None
+    return info[0][4][:2]
+
+
+def _is_loopback(addr: str) -> bool:
+    return addr.startswith("127.")
+
+
+def _bind_error(url: str, e: OSError) -> LinkError:
+    if e.errno == errno.EADDRINUSE:
+        return LinkError(f"{url}: address already in use")
+    if e.errno == errno.EADDRNOTAVAIL:
+        return LinkError(f"{url}: address not available on this machine")
+    if e.errno == errno.EACCES:
+        return LinkError(f"{url}: permission denied")
+    return LinkError(f"{url}: {e.strerror or e}")
+
+
+class _UdpLink(Link):
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+        super().__init__(spec, sysid, link_id)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setblocking(False)
+        if sys.platform.startswith("linux"):
+            try:
+                self.sock.setsockopt(socket.IPPROTO_IP, _IP_RECVERR, 1)
+            except OSError:
+                pass
+        self._last_heard: dict[Hashable, float] = {}
+        self._last_expiry = time.monotonic()
+
+    def fds(self) -> list:
+        return [self.sock]
+
+    def describe(self) -> str:
+        host, port = self.sock.getsockname()[:2]
+        return f"{self.spec.kind}:{host}:{port}"
+
+    def close(self) -> None:
+        self.sock.close()
+
+    def _write(self, key: Hashable, data: bytes) -> None:
+        try:
+            self.sock.sendto(data, key)
+            self.bytes_out += len(data)
+        except OSError:
+            # ENOBUFS/EAGAIN (full queue), ECONNREFUSED reported late, unreachable network:
+            # a lost datagram, as on any radio link.
+            self.bytes_dropped += len(data)
+
+    def _drain_errors(self) -> list:
+        """Addresses reported unreachable through the socket error queue (Linux)."""
+        dead = []
+        for _ in range(_READS_PER_WAKEUP):
+            try:
+                _data, _anc, _flags, addr = self.sock.recvmsg(1, 512, socket.MSG_ERRQUEUE)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                break
+            if addr:
+                dead.append(tuple(addr[:2]))
+        return dead
+
+    def _unreachable(self, addr) -> None:
+        """A peer's port is closed."""
+
+    def read(self, fd) -> list[Received]:
+        out: list[Received] = []
+        for addr in self._drain_errors():
+            self._unreachable(addr)
+        now = time.monotonic()
+        for _ in range(_READS_PER_WAKEUP):
+            try:
+                data, addr = self.sock.recvfrom(_MAX_DATAGRAM)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:      # ECONNREFUSED etc. signalled on recv: see the error queue
+                for a in self._drain_errors():
+                    self._unreachable(a)
+                continue
+            addr = tuple(addr[:2])
+            out.append(self._datagram(addr, data, now))
+        return out
+
+    def flush(self) -> None:
+        now = time.monotonic()
+        if now - self._last_expiry >= 1.0:
+            self._last_expiry = now
+            self._expire(now)
+
+    def _datagram(self, addr, data: bytes, now: float) -> Received:
+        raise NotImplementedError
+
+    def _expire(self, now: float) -> None:
+        pass
+
+
+class UdpOutLink(_UdpLink):
+    """Send to one station (HOST:PORT) from an ephemeral port; it answers from there.
+
+    Binds to loopback when the station is on loopback, so nothing listens beyond it."""
+
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+        super().__init__(spec, sysid, link_id)
+        self.dest = _resolve(spec.host, spec.port, spec.url or str(spec))
+        if self.dest[0].endswith(".255") or self.dest[0] == "255.255.255.255":
+            self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
+        local = "127.0.0.1" if _is_loopback(self.dest[0]) else ""
+        try:
+            self.sock.bind((local, 0))
+        except OSError as e:
+            self.sock.close()
+            raise _bind_error(spec.url or str(spec), e) from None
+        self._add_peer(self.dest)
+
+    def describe(self) -> str:
+        return f"udpout:{self.dest[0]}:{self.dest[1]}"
+
+    def _datagram(self, addr, data: bytes, now: float) -> Received:
+        # Whoever answers, replies go to the configured station (pymavlink's udpout does
+        # the same); its parser is the station's channel.
+        ch = self._channels[self.dest]
+        msgs, errors = ch.decode(data)
+        return Received(self.dest, msgs, errors)
+
+
+class UdpInLink(_UdpLink):
+    """Listen on HOST:PORT; every address that sends a valid message becomes a peer."""
+
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+        super().__init__(spec, sysid, link_id)
+        addr = _resolve(spec.host, spec.port, spec.url or str(spec))
+        try:
+            self.sock.bind(addr)
+        except OSError as e:
+            self.sock.close()
+            raise _bind_error(spec.url or str(spec), e) from None
+
+    def _datagram(self, addr, data: bytes, now: float) -> Received:
+        ch = self._channels.get(addr)
+        provisional = ch is None
+        if provisional:
+            ch = self._new_channel()
+        msgs, errors = ch.decode(data)
+        if msgs:
+            if provisional:
+                self._add_peer(addr, ch)
+            self._last_heard[addr] = now
+        return Received(addr, msgs, errors)
+
+    def _unreachable(self, addr) -> None:
+        self._last_heard.pop(addr, None)
+        self._drop_peer(addr)
+
+    def _expire(self, now: float) -> None:
+        for addr, t in list(self._last_heard.items()):
+            if now - t > PEER_TIMEOUT_S:
+                self._unreachable(addr)
