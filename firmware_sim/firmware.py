@@ -1,0 +1,76 @@
+"""The flight controller's top level: what would run on the board.
+
+`Firmware.update(sample, t_us)` is called on every physics tick with the sensor sample;
+it runs the position group (POS_RATE_HZ) and the attitude group (ATT_RATE_HZ) when due and
+returns the motor command (held between attitude runs, as an ESC holds its last command).
+The setpoint source (a fixed step for `mavquad sim`, the commander for `mavquad run`)
+is asked at the position rate what to track.
+"""
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+from .cascade import Cascade
+from .params import ParamStore
+from .rate_group import RateGroup
+from .types import AttitudeSetpoint, MotorCommand, PositionSetpoint, SensorSample
+
+MOTORS_OFF = MotorCommand(0.0, 0.0, 0.0, 0.0)
+
+
+class SetpointSource(Protocol):
+    def update(self, sample: SensorSample, t_us: int) -> PositionSetpoint | AttitudeSetpoint | None:
+        """What to track now; None = disarmed (motors stopped, integrators reset)."""
+
+
+class FixedSetpoint:
+    """A constant setpoint (the step experiment of `mavquad sim`)."""
+
+    def __init__(self, setpoint: PositionSetpoint | AttitudeSetpoint):
+        self.setpoint = setpoint
+
+    def update(self, sample: SensorSample, t_us: int) -> PositionSetpoint | AttitudeSetpoint:
+        return self.setpoint
+
+
+class Firmware:
+    def __init__(self, params: ParamStore, setpoint_source: SetpointSource | None = None):
+        self.params = params
+        self.cascade = Cascade(params)
+        self.setpoint_source = setpoint_source
+        self.position_group = RateGroup(params["POS_RATE_HZ"])
+        self.attitude_group = RateGroup(params["ATT_RATE_HZ"])
+        self.position_setpoint: PositionSetpoint | None = None
+        self.attitude_setpoint: AttitudeSetpoint | None = None
+        self.motor_command: MotorCommand = MOTORS_OFF
+        self._active = False
+
+    def update(self, sample: SensorSample, t_us: int) -> MotorCommand:
+        dt_pos = self.position_group.due(t_us)
+        if dt_pos:
+            sp = self.setpoint_source.update(sample, t_us) if self.setpoint_source else None
+            if sp is None:
+                if self._active:
+                    self.cascade.reset()
+                self._active = False
+                self.position_setpoint = self.attitude_setpoint = None
+                self.motor_command = MOTORS_OFF
+            else:
+                self._active = True
+                if isinstance(sp, PositionSetpoint):
+                    self.position_setpoint = sp
+                    self.attitude_setpoint = self.cascade.position_step(sample.estimate, sp, dt_pos)
+                else:
+                    self.position_setpoint = None
+                    self.attitude_setpoint = sp
+        dt_att = self.attitude_group.due(t_us)
+        if dt_att and self._active and self.attitude_setpoint is not None:
+            self.motor_command = self.cascade.attitude_step(sample.estimate, self.attitude_setpoint, dt_att)
+        return self.motor_command
+
+    @staticmethod
+    def setpoint_is_finite(sp: PositionSetpoint) -> bool:
+        """True when no field is inf and the velocities/accelerations are finite."""
+        return all(not math.isinf(v) for v in sp) and all(
+            math.isfinite(v) for v in sp[3:9]) and math.isfinite(sp.psi_rate_rad_s)

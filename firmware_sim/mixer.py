@@ -1,0 +1,75 @@
+"""Motor mixing: the allocation of eq. 40 and its inverse, eq. 41 (= eq. 48; eq. 49 is
+the same with l = b = d = 1), with a saturation strategy.
+
+Saturation strategy (attitude authority before collective thrust):
+  1. roll and pitch (U2, U3) are kept whole if the motors' range allows, else scaled
+     down together (their ratio, hence the tilt direction, is kept);
+  2. yaw (U4) gets what range is left, limited on its own;
+  3. the collective (U1) is then shifted to fit the range: thrust gives way last.
+The flags of what was limited go back to the integrators (anti-windup).
+"""
+from __future__ import annotations
+
+from .types import MotorCommand, Saturation, VirtualInputs
+
+
+def allocate(w_sq: MotorCommand, b: float, l: float, d: float) -> VirtualInputs:
+    """eq. 40: rotor speeds squared -> U1 [N], U2, U3, U4 [N m]."""
+    w1, w2, w3, w4 = w_sq
+    return VirtualInputs(b * (w1 + w2 + w3 + w4),
+                         l * b * (w4 - w2),
+                         l * b * (w3 - w1),
+                         d * (-w1 + w2 - w3 + w4))
+
+
+def mix_unlimited(u: VirtualInputs, b: float, l: float, d: float) -> MotorCommand:
+    """eq. 41: U1..U4 -> rotor speeds squared, no limits (may be negative)."""
+    c = u.u1_n / (4.0 * b)
+    roll = u.u2_nm / (2.0 * l * b)
+    pitch = u.u3_nm / (2.0 * l * b)
+    yaw = u.u4_nm / (4.0 * d)
+    return MotorCommand(c - pitch - yaw, c - roll + yaw, c + pitch - yaw, c + roll + yaw)
+
+
+def _sign(x: float) -> int:
+    return 1 if x > 0.0 else (-1 if x < 0.0 else 0)
+
+
+def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tuple[MotorCommand, Saturation]:
+    """eq. 41 with the saturation strategy above; every w^2 in [0, w_sq_max]."""
+    c = u.u1_n / (4.0 * b)
+    roll = u.u2_nm / (2.0 * l * b)    # rotors 4 (+) and 2 (-)
+    pitch = u.u3_nm / (2.0 * l * b)   # rotors 3 (+) and 1 (-)
+    yaw = u.u4_nm / (4.0 * d)         # rotors 2, 4 (+) and 1, 3 (-)
+    s2 = s3 = s4 = s1 = 0
+    # 1. roll/pitch: spread 2 max(|roll|, |pitch|) must fit in the range.
+    a, r = abs(pitch), abs(roll)
+    spread = 2.0 * max(a, r)
+    if spread > w_sq_max:
+        k = w_sq_max / spread
+        if r * k < r:
+            s2 = _sign(roll)
+        if a * k < a:
+            s3 = _sign(pitch)
+        roll *= k
+        pitch *= k
+        a, r = a * k, r * k
+    # 2. yaw: the spread becomes max(2 max(a, r), a + r + 2 |yaw|).
+    yaw_room = max(0.0, (w_sq_max - a - r) / 2.0)
+    if abs(yaw) > yaw_room:
+        s4 = _sign(yaw)
+        yaw = yaw_room if yaw > 0.0 else -yaw_room
+    p1, p2, p3, p4 = -pitch - yaw, -roll + yaw, pitch - yaw, roll + yaw
+    hi, lo = max(p1, p2, p3, p4), min(p1, p2, p3, p4)
+    # 3. collective: c in [-lo, w_sq_max - hi].
+    if c > w_sq_max - hi:
+        c, s1 = w_sq_max - hi, 1
+    if c < -lo:
+        c, s1 = -lo, -1
+    w = [c + p1, c + p2, c + p3, c + p4]
+    for i in range(4):  # rounding only
+        if w[i] < 0.0:
+            w[i] = 0.0
+        elif w[i] > w_sq_max:
+            w[i] = w_sq_max
+    return MotorCommand(w[0], w[1], w[2], w[3]), Saturation(s1, s2, s3, s4)

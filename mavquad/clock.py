@@ -1,0 +1,74 @@
+"""Clocks: one interface (`now_us()`, `sleep_until_us(t_us)`) in vehicle time.
+
+- LockstepClock: as fast as possible; vehicle time jumps to each deadline at once.
+- RealTimeClock(speed): vehicle time paced on the monotonic clock at `speed` x real time
+  (1.0 = real time). Deadlines are absolute (start + t / speed), so lateness never
+  accumulates into drift; a late tick runs at once and the next ones catch up.
+  It records each tick's lateness (wall time woken minus deadline) and counts overruns
+  (ticks later than one period).
+The scheduler is the same code with either clock.
+"""
+from __future__ import annotations
+
+import time
+from collections import deque
+
+
+class LockstepClock:
+    def __init__(self, start_us: int = 0):
+        self._t_us = start_us
+
+    def now_us(self) -> int:
+        return self._t_us
+
+    def sleep_until_us(self, t_us: int) -> None:
+        if t_us > self._t_us:
+            self._t_us = t_us
+
+    @property
+    def realtime(self) -> bool:
+        return False
+
+
+class RealTimeClock:
+    def __init__(self, speed: float = 1.0, start_us: int = 0, period_us: int = 1000,
+                 history: int = 100_000, sleep=time.sleep, monotonic_ns=time.monotonic_ns):
+        if not speed > 0:
+            raise ValueError("speed must be positive")
+        self.speed = float(speed)
+        self.period_us = period_us
+        self._sleep, self._mono = sleep, monotonic_ns
+        self._t_us = start_us
+        self._start_us = start_us
+        self._wall0_ns = monotonic_ns()
+        self.lateness_us: deque[float] = deque(maxlen=history)
+        self.overruns = 0
+        self.ticks = 0
+
+    def now_us(self) -> int:
+        return self._t_us
+
+    def deadline_ns(self, t_us: int) -> float:
+        """Wall time [monotonic ns] at which vehicle time t_us is due."""
+        return self._wall0_ns + (t_us - self._start_us) * 1000.0 / self.speed
+
+    def time_left_s(self, t_us: int) -> float:
+        """Wall seconds until vehicle time t_us is due (negative when late)."""
+        return (self.deadline_ns(t_us) - self._mono()) / 1e9
+
+    def sleep_until_us(self, t_us: int) -> None:
+        deadline = self.deadline_ns(t_us)
+        left = deadline - self._mono()
+        if left > 0:
+            self._sleep(left / 1e9)
+        late_us = (self._mono() - deadline) / 1000.0
+        self.ticks += 1
+        self.lateness_us.append(late_us)
+        if late_us > self.period_us / self.speed:
+            self.overruns += 1
+        if t_us > self._t_us:
+            self._t_us = t_us
+
+    @property
+    def realtime(self) -> bool:
+        return True
