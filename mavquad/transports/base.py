@@ -38,6 +38,8 @@ class Link:
         self._allow_unsigned: Callable[[int], bool] | None = None
         self.gone: list[Hashable] = []      # peers that left since the runtime last looked
         self.bytes_out = 0
+        self.packets_out = 0
+        self.fd_version = 0                 # bumped whenever fds() changes (accept, close)
         self.bytes_dropped = 0              # could not be written (slow reader, no station)
 
     # --- subclass interface -------------------------------------------------------------
@@ -111,6 +113,7 @@ class Link:
                 continue
             data = ch.encode(msg)
             self._write(k, data)
+            self.packets_out += 1
             if first is None:
                 first = data
         return first

@@ -75,6 +75,11 @@ class Channel:
         s.allow_unsigned_callback = (
             (lambda _mav, msgid: allow_unsigned(msgid)) if allow_unsigned else None)
 
+    def advance_signing_timestamp(self, timestamp: int) -> None:
+        """Never sign with a timestamp below `timestamp` (SETUP_SIGNING's initial one)."""
+        s = self._mav.signing
+        s.timestamp = max(s.timestamp, int(timestamp))
+
     # --- decoding -----------------------------------------------------------------------
     def decode(self, data: bytes) -> tuple[list, int]:
         """Messages decoded from `data`, and how many bad packets it held."""

@@ -49,6 +49,7 @@ class SerialLink(Link):
     def _gone(self) -> None:
         if not self.dead:
             self.dead = True
+            self.fd_version += 1
             self._drop_peer(_PEER)
 
     def read(self, fd) -> list[Received]:

@@ -1,6 +1,6 @@
 """`tcpin:HOST:PORT`: a TCP server; every connected client is a peer from the moment it
-connects (ArduPilot SITL's TCP port sends at once too) and is dropped when it closes, resets
-or stops reading for long enough to fill its buffer.
+connects (ArduPilot SITL's TCP port sends at once too) and is dropped when it closes or
+resets. A client that stops reading loses whole packets once its buffer is full.
 """
 from __future__ import annotations
 
@@ -99,6 +99,7 @@ class TcpInLink(Link):
             self._next_id += 1
             self._clients[key] = _Client(sock, addr)
             self._by_fd[sock.fileno()] = key
+            self.fd_version += 1
             self._add_peer(key)
 
     def _remove(self, key: Hashable) -> None:
@@ -106,6 +107,7 @@ class TcpInLink(Link):
         if client is None:
             return
         self._by_fd.pop(client.sock.fileno(), None)
+        self.fd_version += 1
         try:
             client.sock.close()
         except OSError:
