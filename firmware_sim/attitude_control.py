@@ -40,11 +40,11 @@ class AttitudeController:
                sat: Saturation) -> VirtualInputs:
         dphi, dtheta, dpsi = euler_rates(est.phi_rad, est.theta_rad,
                                          est.wx_rad_s, est.wy_rad_s, est.wz_rad_s)
-        u_phi = self.phi.update(sp.phi_rad - est.phi_rad, dphi, dt_s, saturation=sat.u2)
-        u_theta = self.theta.update(sp.theta_rad - est.theta_rad, dtheta, dt_s, saturation=sat.u3)
+        u_phi = self.phi.update(sp.phi_rad - est.phi_rad, dphi, dt_s, 0.0, sat.u2)
+        u_theta = self.theta.update(sp.theta_rad - est.theta_rad, dtheta, dt_s, 0.0, sat.u3)
         if math.isfinite(sp.psi_rad):
             u_psi = self.psi.update(wrap_pi(sp.psi_rad - est.psi_rad), dpsi, dt_s,
-                                    reference_rate=sp.psi_rate_rad_s, saturation=sat.u4)
+                                    sp.psi_rate_rad_s, sat.u4)
         else:
             u_psi = self.psi.kd * (sp.psi_rate_rad_s - dpsi)
         # eq. 47: U2 = I_x phi'', U3 = I_y theta'', U4 = I_z psi''

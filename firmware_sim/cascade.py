@@ -44,6 +44,8 @@ class Cascade:
         for axis in ("X", "Y"):
             self._pids[axis].i_limit = p["PSC_XY_IMAX"]
             self._pids[axis].d_cutoff_hz = p["PSC_D_FLT_HZ"]
+        for axis in ("X", "Y", "Z"):
+            self._pids[axis].i_zone = p["PSC_I_ZONE"]
         self._pids["Z"].i_limit = p["PSC_Z_IMAX"]
         self._pids["Z"].d_cutoff_hz = p["PSC_D_FLT_HZ"]
         for axis in ("RLL", "PIT", "YAW"):

@@ -63,8 +63,10 @@ PAPER_3_3 = _table({   # Table 3.3, as printed
 # Every preset sets the gains and the mixer reading together.
 # In pseudo units the z integrator alone must carry the weight (about g / b = 3.1e5), so the
 # paper readings lift the integrator limits.
-_TUNED_LIMITS = {"CTRL_MIX_UNITY": 0, "PSC_XY_IMAX": 2.0, "PSC_Z_IMAX": 4.0, "ATC_IMAX": 20.0}
-_PAPER_LIMITS = {"CTRL_MIX_UNITY": 1, "PSC_XY_IMAX": 1e7, "PSC_Z_IMAX": 1e7, "ATC_IMAX": 1e7}
+_TUNED_LIMITS = {"CTRL_MIX_UNITY": 0, "PSC_XY_IMAX": 2.0, "PSC_Z_IMAX": 4.0, "ATC_IMAX": 20.0,
+                 "PSC_I_ZONE": 0.3}
+_PAPER_LIMITS = {"CTRL_MIX_UNITY": 1, "PSC_XY_IMAX": 1e7, "PSC_Z_IMAX": 1e7, "ATC_IMAX": 1e7,
+                 "PSC_I_ZONE": 1e6}
 PRESETS: dict[str, dict[str, float]] = {
     "tuned": {**TUNED, **_TUNED_LIMITS},
     "paper-3.2": {**PAPER_3_2, **_PAPER_LIMITS},

@@ -31,34 +31,33 @@ def mix_unlimited(u: VirtualInputs, b: float, l: float, d: float) -> MotorComman
     return MotorCommand(c - pitch - yaw, c - roll + yaw, c + pitch - yaw, c + roll + yaw)
 
 
-def _sign(x: float) -> int:
-    return 1 if x > 0.0 else (-1 if x < 0.0 else 0)
-
-
 def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tuple[MotorCommand, Saturation]:
     """eq. 41 with the saturation strategy above; every w^2 in [0, w_sq_max]."""
-    c = u.u1_n / (4.0 * b)
-    roll = u.u2_nm / (2.0 * l * b)    # rotors 4 (+) and 2 (-)
-    pitch = u.u3_nm / (2.0 * l * b)   # rotors 3 (+) and 1 (-)
-    yaw = u.u4_nm / (4.0 * d)         # rotors 2, 4 (+) and 1, 3 (-)
-    s2 = s3 = s4 = s1 = 0
-    # 1. roll/pitch: spread 2 max(|roll|, |pitch|) must fit in the range.
+    u1, u2, u3, u4 = u
+    c = u1 / (4.0 * b)
+    lb2 = 2.0 * l * b
+    roll = u2 / lb2          # rotors 4 (+) and 2 (-)
+    pitch = u3 / lb2         # rotors 3 (+) and 1 (-)
+    yaw = u4 / (4.0 * d)     # rotors 2, 4 (+) and 1, 3 (-)
+    s1 = s2 = s3 = s4 = 0
     a, r = abs(pitch), abs(roll)
-    spread = 2.0 * max(a, r)
+    # 1. roll/pitch: their spread, 2 max(|roll|, |pitch|), must fit in the range.
+    spread = 2.0 * (a if a > r else r)
     if spread > w_sq_max:
         k = w_sq_max / spread
-        if r * k < r:
-            s2 = _sign(roll)
-        if a * k < a:
-            s3 = _sign(pitch)
-        roll *= k
-        pitch *= k
-        a, r = a * k, r * k
+        if spread == 2.0 * r:
+            s2 = 1 if roll > 0.0 else -1
+        if spread == 2.0 * a:
+            s3 = 1 if pitch > 0.0 else -1
+        roll, pitch, a, r = roll * k, pitch * k, a * k, r * k
     # 2. yaw: the spread becomes max(2 max(a, r), a + r + 2 |yaw|).
-    yaw_room = max(0.0, (w_sq_max - a - r) / 2.0)
-    if abs(yaw) > yaw_room:
-        s4 = _sign(yaw)
-        yaw = yaw_room if yaw > 0.0 else -yaw_room
+    yaw_room = 0.5 * (w_sq_max - a - r)
+    if yaw_room < 0.0:
+        yaw_room = 0.0
+    if yaw > yaw_room:
+        yaw, s4 = yaw_room, 1
+    elif yaw < -yaw_room:
+        yaw, s4 = -yaw_room, -1
     p1, p2, p3, p4 = -pitch - yaw, -roll + yaw, pitch - yaw, roll + yaw
     hi, lo = max(p1, p2, p3, p4), min(p1, p2, p3, p4)
     # 3. collective: c in [-lo, w_sq_max - hi].
@@ -66,10 +65,7 @@ def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tupl
         c, s1 = w_sq_max - hi, 1
     if c < -lo:
         c, s1 = -lo, -1
-    w = [c + p1, c + p2, c + p3, c + p4]
-    for i in range(4):  # rounding only
-        if w[i] < 0.0:
-            w[i] = 0.0
-        elif w[i] > w_sq_max:
-            w[i] = w_sq_max
-    return MotorCommand(w[0], w[1], w[2], w[3]), Saturation(s1, s2, s3, s4)
+    # max/min(0, ...) only absorb rounding: the steps above keep every w^2 in range.
+    return (MotorCommand(min(w_sq_max, max(0.0, c + p1)), min(w_sq_max, max(0.0, c + p2)),
+                         min(w_sq_max, max(0.0, c + p3)), min(w_sq_max, max(0.0, c + p4))),
+            Saturation(s1, s2, s3, s4))

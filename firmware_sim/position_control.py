@@ -69,7 +69,7 @@ class PositionController:
     def _axis(pid: PID, pos_sp: float, pos: float, vel_sp: float, vel: float, acc_ff: float,
               dt_s: float, sat: int) -> float:
         if _isfinite(pos_sp):   # eq. 45: position PID with the velocity as reference rate
-            return pid.update(pos_sp - pos, vel, dt_s, reference_rate=vel_sp, saturation=sat) + acc_ff
+            return pid.update(pos_sp - pos, vel, dt_s, vel_sp, sat) + acc_ff
         # Velocity-only axis: the D gain acts on the velocity error; the integrator is held.
         return pid.kd * (vel_sp - vel) + pid.integral + acc_ff
 

@@ -1,0 +1,233 @@
+"""Telemetry messages built from one VehicleStatus snapshot.
+
+This is the only place where SI values become MAVLink's scaled integers (degE7, mm, cm/s,
+cdeg, mV, cA).  NED <-> WGS-84 goes through firmware_sim.frames; the NED -> FRD rotation of
+HIGHRES_IMU uses pymavlink's rotmat (a rotation between two MAVLink frames, no sign
+convention changes).
+
+Each builder returns a message or None when the snapshot has nothing sensible to say
+(e.g. no attitude target while disarmed).
+"""
+from __future__ import annotations
+
+import math
+
+from pymavlink.dialects.v20 import all as mavlink
+from pymavlink.rotmat import Matrix3, Vector3
+
+from .. import frames
+from ..commander_api import VehicleStatus
+
+GRAVITY_M_S2 = 9.80665
+UINT16_MAX = 0xFFFF
+INT16_MAX = 0x7FFF
+# A plausible mid-latitude Earth field [gauss; NED] for HIGHRES_IMU's magnetometer: the
+# plant models no magnetometer, but clients expect one.
+EARTH_FIELD_NED_GAUSS = (0.21, 0.01, 0.42)
+GPS_SATELLITES = 12
+GPS_HDOP_X100 = 80
+
+SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+           | mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG | mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+           | mavlink.MAV_SYS_STATUS_SENSOR_GPS | mavlink.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+           | mavlink.MAV_SYS_STATUS_SENSOR_YAW_POSITION | mavlink.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
+           | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+           | mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)
+PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+
+
+def boot_ms(t_us: int) -> int:
+    """time_boot_ms: vehicle time [ms], wrapped to uint32 as the field is."""
+    return (t_us // 1000) & 0xFFFFFFFF
+
+
+def _int(value: float, lo: int, hi: int, unknown: int) -> int:
+    """Round and clamp to the field's range; `unknown` for NaN/inf."""
+    if not math.isfinite(value):
+        return unknown
+    return max(lo, min(hi, int(round(value))))
+
+
+def _i32(value: float) -> int:
+    return _int(value, -0x80000000, 0x7FFFFFFF, 0)
+
+
+def _i16(value: float) -> int:
+    return _int(value, -0x8000, 0x7FFF, 0)
+
+
+def _cdeg_heading(yaw_rad: float) -> int:
+    """Heading 0..35999 [cdeg] from a NED yaw."""
+    if not math.isfinite(yaw_rad):
+        return UINT16_MAX
+    return int(round(math.degrees(yaw_rad) * 100.0)) % 36000
+
+
+def origin_of(s: VehicleStatus) -> tuple[float, float, float]:
+    """Geodetic origin of pos_ned_m: the status's origin fields, or home when it has none."""
+    lat = getattr(s, "origin_lat_deg", math.nan)
+    if not math.isfinite(lat):
+        return s.home_lat_deg, s.home_lon_deg, s.home_alt_m
+    return lat, s.origin_lon_deg, s.origin_alt_m
+
+
+def global_position(s: VehicleStatus) -> tuple[float, float, float]:
+    """(lat_deg, lon_deg, alt_m AMSL) of the vehicle."""
+    return frames.global_from_ned(*s.pos_ned_m, *origin_of(s))
+
+
+def ned_to_frd(vec_ned, roll: float, pitch: float, yaw: float) -> tuple[float, float, float]:
+    m = Matrix3()
+    m.from_euler(roll, pitch, yaw)                  # body FRD -> NED
+    v = m.transposed() * Vector3(*vec_ned)
+    return v.x, v.y, v.z
+
+
+def isa_pressure_hpa(alt_m: float) -> float:
+    """ISA static pressure at an altitude AMSL [hPa] (troposphere)."""
+    return 1013.25 * (1.0 - 2.25577e-5 * alt_m) ** 5.25588
+
+
+# --- builders --------------------------------------------------------------------------
+
+def sys_status(s: VehicleStatus, prearm_ok: bool, drop_rate_cpct: int, errors_comm: int):
+    health = SENSORS | (PREARM if prearm_ok else 0)
+    return mavlink.MAVLink_sys_status_message(
+        SENSORS | PREARM, SENSORS | PREARM, health, 0,
+        _int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX),
+        _int(s.battery_a * 100.0, -1, INT16_MAX, -1),
+        _int(s.battery_remaining_pct, -1, 100, -1),
+        max(0, min(10000, drop_rate_cpct)), min(errors_comm, UINT16_MAX), 0, 0, 0, 0)
+
+
+def attitude(s: VehicleStatus):
+    p, q, r = s.rate_frd_rad_s
+    return mavlink.MAVLink_attitude_message(boot_ms(s.t_us), s.roll_rad, s.pitch_rad, s.yaw_rad, p, q, r)
+
+
+def attitude_quaternion(s: VehicleStatus):
+    w, x, y, z = frames.quaternion_from_ned_euler(s.roll_rad, s.pitch_rad, s.yaw_rad)
+    p, q, r = s.rate_frd_rad_s
+    return mavlink.MAVLink_attitude_quaternion_message(boot_ms(s.t_us), w, x, y, z, p, q, r)
+
+
+def local_position_ned(s: VehicleStatus):
+    return mavlink.MAVLink_local_position_ned_message(boot_ms(s.t_us), *s.pos_ned_m, *s.vel_ned_m_s)
+
+
+def global_position_int(s: VehicleStatus):
+    lat, lon, alt = global_position(s)
+    vn, ve, vd = s.vel_ned_m_s
+    return mavlink.MAVLink_global_position_int_message(
+        boot_ms(s.t_us), _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000.0),
+        _i32((alt - s.home_alt_m) * 1000.0), _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0),
+        _cdeg_heading(s.yaw_rad))
+
+
+def gps_raw_int(s: VehicleStatus):
+    lat, lon, alt = global_position(s)
+    vn, ve, _ = s.vel_ned_m_s
+    speed = math.hypot(vn, ve)
+    cog = _cdeg_heading(math.atan2(ve, vn)) if speed > 0.2 else UINT16_MAX
+    return mavlink.MAVLink_gps_raw_int_message(
+        s.t_us, mavlink.GPS_FIX_TYPE_3D_FIX, _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000.0),
+        GPS_HDOP_X100, GPS_HDOP_X100, _int(speed * 100.0, 0, UINT16_MAX - 1, UINT16_MAX), cog,
+        GPS_SATELLITES)
+
+
+def vfr_hud(s: VehicleStatus):
+    _, _, alt = global_position(s)
+    vn, ve, vd = s.vel_ned_m_s
+    speed = math.hypot(vn, ve)
+    heading = _cdeg_heading(s.yaw_rad)
+    heading_deg = heading // 100 if heading != UINT16_MAX else 0
+    # no airspeed sensor and no wind estimate: airspeed reads the ground speed
+    return mavlink.MAVLink_vfr_hud_message(speed, speed, heading_deg,
+                                           _int(s.thrust_fraction * 100.0, 0, 100, 0), alt, -vd)
+
+
+def extended_sys_state(s: VehicleStatus):
+    if s.in_takeoff:
+        landed = mavlink.MAV_LANDED_STATE_TAKEOFF
+    elif s.landed:
+        landed = mavlink.MAV_LANDED_STATE_ON_GROUND
+    elif s.in_landing:
+        landed = mavlink.MAV_LANDED_STATE_LANDING
+    else:
+        landed = mavlink.MAV_LANDED_STATE_IN_AIR
+    return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, landed)
+
+
+def home_position(s: VehicleStatus):
+    x, y, z = frames.ned_from_global(s.home_lat_deg, s.home_lon_deg, s.home_alt_m, *origin_of(s))
+    return mavlink.MAVLink_home_position_message(
+        _i32(s.home_lat_deg * 1e7), _i32(s.home_lon_deg * 1e7), _i32(s.home_alt_m * 1000.0),
+        x, y, z, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, s.t_us)
+
+
+def battery_status(s: VehicleStatus):
+    voltages = [_int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX)] + [UINT16_MAX] * 9
+    return mavlink.MAVLink_battery_status_message(
+        0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, INT16_MAX, voltages,
+        _int(s.battery_a * 100.0, -1, INT16_MAX, -1),
+        _int(s.battery_consumed_mah, -1, 0x7FFFFFFF, -1), -1,
+        _int(s.battery_remaining_pct, -1, 100, -1))
+
+
+def servo_output_raw(s: VehicleStatus):
+    """Rotor speeds as PWM: 1000 us stopped .. 2000 us at motor_max_rad_s."""
+    top = s.motor_max_rad_s if s.motor_max_rad_s > 0 else 1.0
+    pwm = [_int(1000.0 + 1000.0 * w / top, 1000, 2000, 1000) for w in s.motor_w_rad_s]
+    return mavlink.MAVLink_servo_output_raw_message(s.t_us & 0xFFFFFFFF, 0, *pwm, 0, 0, 0, 0)
+
+
+def attitude_target(s: VehicleStatus):
+    roll, pitch, yaw = s.att_sp_rpy_rad
+    if not (math.isfinite(roll) and math.isfinite(pitch) and math.isfinite(yaw)):
+        return None
+    q = frames.quaternion_from_ned_euler(roll, pitch, yaw)
+    mask = (mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE
+            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_PITCH_RATE_IGNORE
+            | mavlink.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
+    thrust = s.thrust_sp_fraction if math.isfinite(s.thrust_sp_fraction) else 0.0
+    return mavlink.MAVLink_attitude_target_message(boot_ms(s.t_us), mask, list(q), 0.0, 0.0, 0.0, thrust)
+
+
+_POS_BITS = (mavlink.POSITION_TARGET_TYPEMASK_X_IGNORE, mavlink.POSITION_TARGET_TYPEMASK_Y_IGNORE,
+             mavlink.POSITION_TARGET_TYPEMASK_Z_IGNORE)
+_VEL_BITS = (mavlink.POSITION_TARGET_TYPEMASK_VX_IGNORE, mavlink.POSITION_TARGET_TYPEMASK_VY_IGNORE,
+             mavlink.POSITION_TARGET_TYPEMASK_VZ_IGNORE)
+_ACC_IGNORE = (mavlink.POSITION_TARGET_TYPEMASK_AX_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_AY_IGNORE
+               | mavlink.POSITION_TARGET_TYPEMASK_AZ_IGNORE)
+
+
+def position_target_local_ned(s: VehicleStatus):
+    values = list(s.pos_sp_ned_m) + list(s.vel_sp_ned_m_s)
+    if not any(math.isfinite(v) for v in values):
+        return None
+    mask = _ACC_IGNORE | mavlink.POSITION_TARGET_TYPEMASK_YAW_RATE_IGNORE
+    for bit, v in zip(_POS_BITS + _VEL_BITS, values):
+        if not math.isfinite(v):
+            mask |= bit
+    if not math.isfinite(s.yaw_sp_rad):
+        mask |= mavlink.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+    nan = math.nan
+    return mavlink.MAVLink_position_target_local_ned_message(
+        boot_ms(s.t_us), mavlink.MAV_FRAME_LOCAL_NED, mask, *values, nan, nan, nan, s.yaw_sp_rad, nan)
+
+
+def highres_imu(s: VehicleStatus):
+    """IMU as a flight controller would read it: specific force and rates in FRD."""
+    an, ae, ad = s.acc_ned_m_s2
+    acc = ned_to_frd((an, ae, ad - GRAVITY_M_S2), s.roll_rad, s.pitch_rad, s.yaw_rad)
+    mag = ned_to_frd(EARTH_FIELD_NED_GAUSS, s.roll_rad, s.pitch_rad, s.yaw_rad)
+    _, _, alt = global_position(s)
+    pressure = isa_pressure_hpa(alt)
+    return mavlink.MAVLink_highres_imu_message(
+        s.t_us, *acc, *s.rate_frd_rad_s, *mag, pressure, 0.0, alt, 20.0, 0x1FFF)
+
+
+def mission_current_empty():
+    """MISSION_CURRENT with no mission on board (missions are a later issue)."""
+    return mavlink.MAVLink_mission_current_message(0, UINT16_MAX, mavlink.MISSION_STATE_NO_MISSION, 0)

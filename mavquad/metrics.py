@@ -1,0 +1,60 @@
+"""Step-response figures per degree of freedom: rise time (10-90 %), settling time
+(last exit from the band), overshoot and steady-state error.
+
+Band: 2 % of the step, or an absolute floor where that is tighter: 2 cm for positions,
+0.5 deg for angles (so a 1 m step settles into +-2 cm, a 30 deg yaw step into +-0.5 deg,
+and roll/pitch, whose setpoint ends where it started, into +-0.5 deg).
+"""
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+POSITION_BAND_M = 0.02
+ANGLE_BAND_RAD = math.radians(0.5)
+BAND_FRACTION = 0.02
+
+
+class StepMetrics(NamedTuple):
+    step: float               # final setpoint - initial value
+    band: float               # half-width of the settling band
+    rise_time_s: float        # NaN when there is no step or it never rises to 90 %
+    settling_time_s: float    # NaN when it never settles (still outside the band at the end)
+    overshoot_pct: float      # beyond the final setpoint, % of the step (NaN: no step)
+    steady_state_error: float # |mean over the last 10 % of the run - setpoint|
+    peak_error: float         # max |value - setpoint| after t = 0
+
+    @property
+    def settled(self) -> bool:
+        return not math.isnan(self.settling_time_s)
+
+
+def step_metrics(t_s: np.ndarray, value: np.ndarray, setpoint: float, *, angle: bool = False) -> StepMetrics:
+    t_s = np.asarray(t_s, dtype=float)
+    value = np.asarray(value, dtype=float)
+    err = value - setpoint
+    if angle:
+        err = (err + math.pi) % (2 * math.pi) - math.pi
+    step = -float(err[0])
+    floor = ANGLE_BAND_RAD if angle else POSITION_BAND_M
+    band = min(BAND_FRACTION * abs(step), floor) if abs(step) > 1e-9 else floor
+    outside = np.nonzero(np.abs(err) > band)[0]
+    if len(outside) == 0:
+        settling = 0.0
+    elif outside[-1] == len(err) - 1:
+        settling = math.nan
+    else:
+        settling = float(t_s[outside[-1] + 1] - t_s[0])
+    rise = overshoot = math.nan
+    if abs(step) > 1e-9:
+        progress = (err - err[0]) / step            # 0 at start, 1 at the setpoint
+        above10 = np.nonzero(progress >= 0.1)[0]
+        above90 = np.nonzero(progress >= 0.9)[0]
+        if len(above10) and len(above90):
+            rise = float(t_s[above90[0]] - t_s[above10[0]])
+        overshoot = max(0.0, float(np.max(progress)) - 1.0) * 100.0
+    tail = max(1, len(err) // 10)
+    sse = abs(float(np.mean(err[-tail:])))
+    return StepMetrics(step, band, rise, settling, overshoot, sse, float(np.max(np.abs(err))))
