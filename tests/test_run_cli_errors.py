@@ -1,0 +1,68 @@
+"""`mavquad run` refuses what it cannot do with one clear line and no traceback."""
+from __future__ import annotations
+
+import socket
+import subprocess
+
+import pytest
+
+from mavquad.run_process import run_command
+
+
+def _run(*args, timeout=30):
+    return subprocess.run(run_command(*args), capture_output=True, text=True, timeout=timeout,
+                          stdin=subprocess.DEVNULL)
+
+
+def _error_line(result):
+    assert result.returncode != 0
+    assert "Traceback" not in result.stderr
+    lines = [l for l in result.stderr.splitlines() if l.startswith("Error")]
+    assert len(lines) == 1, result.stderr
+    return lines[0]
+
+
+@pytest.mark.parametrize("url, words", [
+    ("bogus:127.0.0.1:5", "unknown kind"),
+    ("udpout:127.0.0.1", "expected"),
+    ("udpin:127.0.0.1:99999", "outside"),
+    ("tcpin:127.0.0.1:x", "not a number"),
+])
+def test_bad_url(url, words):
+    assert words in _error_line(_run("--link", url))
+
+
+def test_port_in_use_udp():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    try:
+        line = _error_line(_run("--link", f"udpin:127.0.0.1:{s.getsockname()[1]}"))
+        assert "already in use" in line
+    finally:
+        s.close()
+
+
+def test_port_in_use_tcp():
+    s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    s.bind(("127.0.0.1", 0))
+    s.listen(1)
+    try:
+        line = _error_line(_run("--link", f"tcpin:127.0.0.1:{s.getsockname()[1]}"))
+        assert "already in use" in line
+    finally:
+        s.close()
+
+
+def test_missing_serial_device(tmp_path):
+    line = _error_line(_run("--link", f"{tmp_path}/ttyNONE,57600"))
+    assert "ttyNONE" in line and "No such file" in line
+
+
+@pytest.mark.parametrize("args, words", [
+    (("--home", "91,0,0"), "out of range"),
+    (("--home", "1,2"), "LAT,LON,ALT_M"),
+    (("--sysid", "245"), "reserved"),
+    (("--speed", "0"), "speed"),
+])
+def test_bad_options(args, words):
+    assert words in _error_line(_run(*args, "--link", "udpin:127.0.0.1:0"))
