@@ -45,6 +45,13 @@ class VehicleStatus(NamedTuple):
     battery_a: float
     battery_remaining_pct: int    # -1 when unknown
     battery_consumed_mah: float
+    # The local NED frame's origin (the boot position): pos_ned_m is about this point, and
+    # global positions are global_from_ned(pos_ned_m, origin). Home (RTL's target, the
+    # HOME_POSITION message) starts there but moves at arming and with DO_SET_HOME.
+    origin_lat_deg: float = 0.0
+    origin_lon_deg: float = 0.0
+    origin_alt_m: float = 0.0
+    home_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # home in the local frame
 
 
 class CommanderAPI(Protocol):
