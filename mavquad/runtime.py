@@ -246,33 +246,50 @@ class RunLoop:
             self._send(out)
 
     def run(self, should_stop: Callable[[], bool] = lambda: False) -> RunStats:
-        """Serve until `should_stop()` or `stop_requested`; returns the measured stats."""
+        """Serve until `should_stop()` or `stop_requested`; returns the measured stats.
+
+        The hot path (one tick) is kept to a clock read, the vehicle step and the endpoint
+        poll: at 40x the whole tick budget is 25 us."""
         pacer, vehicle, stats = self.pacer, self.vehicle, self.stats
+        mono = time.monotonic_ns
+        sel = select.select
+        step = vehicle.step
+        poll = self.endpoint.poll
+        links = self.links
+        hist = stats.late_hist
+        last_bin = _LATENESS_BINS - 1
+        bin_ns = _LATENESS_BIN_US * 1000
+        max_lag_ns = int(MAX_LAG_S * 1e9)
+        poll_behind_ns = int(POLL_BEHIND_S * 1e9)
+        tick_us = self.tick_us
         fd_map = self._fd_map()
         fds = list(fd_map)
         fd_version = self._fd_signature()
-        wall0 = time.monotonic()
+        wall0_ns = mono()
         t_start_us = vehicle.t_us
-        next_house = wall0
-        last_poll = wall0
+        next_house_ns = wall0_ns
+        last_poll_ns = wall0_ns
         self._poll_endpoint()                 # the first heartbeat goes out at once
-        for link in self.links:
-            link.flush()
-        next_tick_us = vehicle.t_us + self.tick_us
+        self._flush()
+        next_tick_us = vehicle.t_us + tick_us
+        ns_per_us = 1000.0 / pacer.speed
+        ticks = 0
+        late_sum_ns = 0
+        late_max_ns = 0
         while not (self.stop_requested or should_stop()):
-            wait_s = pacer.wall_s_until(next_tick_us)
-            now = time.monotonic()
-            if wait_s > 0 or now - last_poll >= POLL_BEHIND_S:
-                timeout = wait_s if wait_s > 0 else 0.0
+            now_ns = mono()
+            deadline_ns = pacer._wall0_ns + (next_tick_us - pacer._t0_us) * ns_per_us
+            early_ns = deadline_ns - now_ns
+            if early_ns > 0 or now_ns - last_poll_ns >= poll_behind_ns:
                 try:
-                    ready, _, _ = select.select(fds, [], [], timeout)
-                except InterruptedError:     # a signal: go round, check should_stop
-                    ready = []
+                    ready = sel(fds, (), (), early_ns * 1e-9 if early_ns > 0 else 0.0)[0]
+                except InterruptedError:       # a signal: go round, check should_stop
+                    ready = ()
                 except (OSError, ValueError):  # an fd closed under us: rebuild the set
-                    ready = []
+                    ready = ()
                     fd_map = self._fd_map()
                     fds = list(fd_map)
-                last_poll = time.monotonic()
+                last_poll_ns = mono()
                 if ready:
                     self._receive(ready, fd_map)
                     if self._fd_signature() != fd_version:     # TCP accept/close
@@ -280,36 +297,57 @@ class RunLoop:
                         fds = list(fd_map)
                         fd_version = self._fd_signature()
                     self._poll_endpoint()      # answer now, not at the next tick
-                if wait_s > 0:
-                    if last_poll >= next_house:
-                        next_house = last_poll + 0.1
-                        self._housekeeping()
+                    self._flush()
+                if last_poll_ns >= next_house_ns:
+                    next_house_ns = last_poll_ns + 100_000_000
+                    self._housekeeping()
+                if early_ns > 0:
                     continue
+                now_ns = last_poll_ns
             # a tick is due
-            late_s = -pacer.wall_s_until(next_tick_us)
-            if late_s > MAX_LAG_S:
+            late_ns = now_ns - deadline_ns
+            if late_ns > max_lag_ns:
                 stats.slips += 1
                 pacer.reanchor(next_tick_us)
-                late_s = 0.0
-            stats.record_lateness(late_s * 1e6)
-            vehicle.step()
-            stats.ticks += 1
-            next_tick_us += self.tick_us
-            self._poll_endpoint()
-            for link in self.links:
-                link.flush()
-            if now >= next_house:
-                next_house = now + 0.1
-                self._housekeeping()
-        stats.msgs_out = sum(link.packets_out for link in self.links)
-        stats.wall_s = time.monotonic() - wall0
+                late_ns = 0
+            elif late_ns < 0:
+                late_ns = 0
+            late_ns = int(late_ns)
+            late_sum_ns += late_ns
+            if late_ns > late_max_ns:
+                late_max_ns = late_ns
+            b = late_ns // bin_ns
+            hist[b if b < last_bin else last_bin] += 1
+            step()
+            ticks += 1
+            next_tick_us += tick_us
+            try:
+                out = poll(vehicle.t_us)
+            except Exception as e:
+                stats.handler_errors += 1
+                self._report("poll", e, None)
+                out = None
+            if out:
+                self._send(out)
+                self._flush()
+        stats.ticks += ticks
+        stats.late_sum_us += late_sum_ns / 1000.0
+        stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
+        stats.msgs_out = sum(link.packets_out for link in links)
+        stats.wall_s = (mono() - wall0_ns) * 1e-9
         stats.vehicle_s = (vehicle.t_us - t_start_us) * 1e-6
         return stats
+
+    def _flush(self) -> None:
+        for link in self.links:
+            link.flush()
 
     def _fd_signature(self) -> int:
         return sum(link.fd_version for link in self.links)
 
     def _housekeeping(self) -> None:
+        for link in self.links:
+            link.housekeeping()
         self._collect_gone()
         if self.housekeeping is not None:
             try:

@@ -62,7 +62,10 @@ class Link:
         return str(self.spec)
 
     def flush(self) -> None:
-        """Push buffered output (stream links); called once per loop iteration."""
+        """Push buffered output (stream links); called after each batch of sends."""
+
+    def housekeeping(self) -> None:
+        """Slow chores (forget silent peers); called about every 100 ms."""
 
     # --- peers and channels -------------------------------------------------------------
     def _new_channel(self) -> Channel:

@@ -82,7 +82,11 @@ class SerialLink(Link):
         self.bytes_dropped += self.writer.dropped - before
 
     def flush(self) -> None:
-        self.writer.flush()
+        if self.writer.pending:
+            self.writer.flush()
+
+    def housekeeping(self) -> None:
+        self.flush()
 
     def close(self) -> None:
         try:

@@ -126,9 +126,13 @@ class TcpInLink(Link):
 
     def flush(self) -> None:
         for key, client in list(self._clients.items()):
-            client.writer.flush()
+            if client.writer.pending:
+                client.writer.flush()
             if client.dead:
                 self._remove(key)
+
+    def housekeeping(self) -> None:
+        self.flush()
 
     def close(self) -> None:
         for key in list(self._clients):

@@ -112,7 +112,7 @@ class _UdpLink(Link):
             out.append(self._datagram(addr, data, now))
         return out
 
-    def flush(self) -> None:
+    def housekeeping(self) -> None:
         now = time.monotonic()
         if now - self._last_expiry >= 1.0:
             self._last_expiry = now

@@ -1,0 +1,113 @@
+"""What `mavquad run` assembles: the parameter store (every table, the --params file),
+the plant landed at home, the firmware and its commander, the MAVLink endpoint, the links,
+the .tlog and the run loop; and the orderly shutdown (parameters saved, log closed,
+sockets closed).
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from firmware_sim.airframe import TABLE_3_1
+from firmware_sim.commander import Commander
+from firmware_sim.commander_params import COMMANDER_PARAMS
+from firmware_sim.mavlink.endpoint import MavlinkEndpoint
+from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
+from firmware_sim.params import ParamStore
+from mavquad.battery import BATTERY_PARAMS, Battery, config_from_params
+from mavquad.param_file import ParamFile, ParamFileError, load_params
+from mavquad.plant import Plant, PlantConfig, hover_state
+from mavquad.runtime import RunLoop, RunStats
+from mavquad.tlog import TlogWriter, tlog_path
+from mavquad.vehicle import Vehicle, cascade_params
+
+
+class SessionError(RuntimeError):
+    """Cannot start (bad parameter file, unwritable log directory...): one-line reason."""
+
+
+def build_params() -> ParamStore:
+    """Every parameter table the vehicle has, at its defaults (tuned gains)."""
+    store = cascade_params("tuned")
+    for table in (COMMANDER_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS):
+        store.add([d for d in table if d.name not in store])
+    return store
+
+
+class Session:
+    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
+                 home=(47.397742, 8.545594, 488.0), params_path=None, seed: int = 0,
+                 log_dir=None, log=None):
+        self.links = links
+        self.home = home
+        self.warnings: list[str] = []
+        self.params = build_params()
+        self.param_file = None
+        if params_path:
+            try:
+                self.warnings += load_params(self.params, params_path)
+            except (ParamFileError, OSError) as e:
+                raise SessionError(str(e)) from None
+            self.param_file = ParamFile(self.params, params_path)
+        self.tlog = None
+        if log_dir:
+            try:
+                self.tlog = TlogWriter(tlog_path(log_dir))
+            except OSError as e:
+                raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
+        self.rng = np.random.default_rng(seed)
+        self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
+        self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
+        self.vehicle = Vehicle(self.params, self.plant, None, battery=self.battery)
+        self._land_at_home()
+        self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
+                                   on_reboot=self._land_at_home)
+        self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile)
+        self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
+                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
+                            log=log)
+        self.speed = speed
+        self.sysid = sysid
+        self.profile = profile
+
+    def _land_at_home(self) -> None:
+        """Landed, level, rotors stopped, at the origin (and the battery full again)."""
+        self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
+        self.battery.reset()
+
+    def _housekeeping(self) -> None:
+        if self.param_file is not None:
+            try:
+                self.param_file.maybe_save(time.monotonic())
+            except OSError as e:
+                self.loop._report("params save", e, None)
+        if self.tlog is not None:
+            self.tlog.flush()
+
+    def banner(self) -> list[str]:
+        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
+                 f"{self.home[0]:.7f},{self.home[1]:.7f},{self.home[2]:g} m, speed {self.speed:g}x"]
+        lines += [f"link {link.describe()}" for link in self.links]
+        lines += self.warnings
+        if self.tlog is not None:
+            lines.append(f"tlog {self.tlog.path}")
+        if self.param_file is not None:
+            lines.append(f"params {self.param_file.path}")
+        lines.append("serving (Ctrl-C to stop)")
+        return lines
+
+    def run(self, should_stop) -> RunStats:
+        return self.loop.run(should_stop)
+
+    def close(self) -> None:
+        """Save parameters, close the log and the sockets (each step even if one fails)."""
+        try:
+            if self.param_file is not None:
+                self.param_file.close()
+        finally:
+            try:
+                if self.tlog is not None:
+                    self.tlog.close()
+            finally:
+                self.loop.close()
