@@ -51,6 +51,7 @@ class Cascade:
         for axis in ("RLL", "PIT", "YAW"):
             self._pids[axis].i_limit = p["ATC_IMAX"]
             self._pids[axis].d_cutoff_hz = p["ATC_D_FLT_HZ"]
+            self._pids[axis].i_zone = p["ATC_I_ZONE"]
         mass = p["FRAME_MASS"]
         if p["CTRL_MIX_UNITY"]:       # eq. 49: pseudo units, l = b = d = 1
             self.mix_b = self.mix_l = self.mix_d = 1.0

@@ -98,9 +98,11 @@ def ned_euler_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[f
 
 # --- geodesy: local NED about home <-> WGS-84 -------------------------------------------
 # A local tangent plane on the WGS-84 ellipsoid, with the meridian (M) and prime-vertical
-# (N) radii of curvature at home.  Written here because it is six lines; it is accurate to
-# millimetres within a few kilometres of home (tests check it against the exact
-# ECEF transformation), which is the whole flying area of an emulated quadrotor.
+# (N) radii of curvature at home, the approximation ArduPilot's location offsets use.
+# Written here because it is six lines.  Against the exact ECEF transformation (tests)
+# its horizontal error grows as r^2 tan(lat) / 2R: under 1 cm within 250 m of home at
+# mid latitudes, about 9 cm at 1 km; altitude is measured along the local vertical
+# (above the ellipsoid, as GPS reports it), not along the tangent plane's normal.
 
 WGS84_A_M = 6378137.0
 WGS84_F = 1.0 / 298.257223563

@@ -32,14 +32,17 @@ def _table(rows: dict[str, tuple[float, float, float]]) -> dict[str, float]:
 
 
 # Chosen by closed-loop simulation of the standard step (1 m N, 1 m E, 1 m up, 30 deg yaw)
-# on the Table 3.1 airframe; see README "Gain sets" for the measured responses.
+# on the Table 3.1 airframe: position natural frequency 6 rad/s with damping 0.9
+# (P = 36, D = 10.8), attitude 40 rad/s with damping 0.8 (P = 1600, D = 64), yaw 5 rad/s
+# critically damped (P = 25, D = 10); a fast z integrator (40) behind a 0.1 m zone carries a
+# +-20 % mass error. See README "Gain sets" for the measured responses.
 TUNED = _table({
-    "X": (16.0, 0.5, 7.5),
-    "Y": (16.0, 0.5, 7.5),
-    "Z": (16.0, 2.0, 8.0),
-    "RLL": (900.0, 20.0, 60.0),
-    "PIT": (900.0, 20.0, 60.0),
-    "YAW": (36.0, 1.0, 12.0),
+    "X": (36.0, 0.5, 10.8),
+    "Y": (36.0, 0.5, 10.8),
+    "Z": (36.0, 40.0, 10.8),
+    "RLL": (1600.0, 20.0, 64.0),
+    "PIT": (1600.0, 20.0, 64.0),
+    "YAW": (25.0, 1.0, 10.0),
 })
 
 PAPER_3_2 = _table({   # Table 3.2, as printed
@@ -64,9 +67,9 @@ PAPER_3_3 = _table({   # Table 3.3, as printed
 # In pseudo units the z integrator alone must carry the weight (about g / b = 3.1e5), so the
 # paper readings lift the integrator limits.
 _TUNED_LIMITS = {"CTRL_MIX_UNITY": 0, "PSC_XY_IMAX": 2.0, "PSC_Z_IMAX": 4.0, "ATC_IMAX": 20.0,
-                 "PSC_I_ZONE": 0.3}
+                 "PSC_I_ZONE": 0.1, "ATC_I_ZONE": 0.05}
 _PAPER_LIMITS = {"CTRL_MIX_UNITY": 1, "PSC_XY_IMAX": 1e7, "PSC_Z_IMAX": 1e7, "ATC_IMAX": 1e7,
-                 "PSC_I_ZONE": 1e6}
+                 "PSC_I_ZONE": 1e6, "ATC_I_ZONE": 1e6}
 PRESETS: dict[str, dict[str, float]] = {
     "tuned": {**TUNED, **_TUNED_LIMITS},
     "paper-3.2": {**PAPER_3_2, **_PAPER_LIMITS},

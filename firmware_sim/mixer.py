@@ -43,7 +43,7 @@ def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tupl
     a, r = abs(pitch), abs(roll)
     # 1. roll/pitch: their spread, 2 max(|roll|, |pitch|), must fit in the range.
     spread = 2.0 * (a if a > r else r)
-    if spread > w_sq_max:
+    if spread > w_sq_max * (1.0 + 1e-9):
         k = w_sq_max / spread
         if spread == 2.0 * r:
             s2 = 1 if roll > 0.0 else -1
@@ -55,16 +55,17 @@ def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tupl
     if yaw_room < 0.0:
         yaw_room = 0.0
     if yaw > yaw_room:
-        yaw, s4 = yaw_room, 1
+        yaw, s4 = yaw_room, (1 if yaw > yaw_room * (1.0 + 1e-9) + 1e-9 * w_sq_max else 0)
     elif yaw < -yaw_room:
-        yaw, s4 = -yaw_room, -1
+        yaw, s4 = -yaw_room, (-1 if yaw < -yaw_room * (1.0 + 1e-9) - 1e-9 * w_sq_max else 0)
     p1, p2, p3, p4 = -pitch - yaw, -roll + yaw, pitch - yaw, roll + yaw
     hi, lo = max(p1, p2, p3, p4), min(p1, p2, p3, p4)
-    # 3. collective: c in [-lo, w_sq_max - hi].
+    # 3. collective: c in [-lo, w_sq_max - hi] (flagged beyond rounding only).
+    tol = 1e-9 * w_sq_max
     if c > w_sq_max - hi:
-        c, s1 = w_sq_max - hi, 1
+        c, s1 = w_sq_max - hi, (1 if c > w_sq_max - hi + tol else 0)
     if c < -lo:
-        c, s1 = -lo, -1
+        c, s1 = -lo, (-1 if c < -lo - tol else 0)
     # max/min(0, ...) only absorb rounding: the steps above keep every w^2 in range.
     return (MotorCommand(min(w_sq_max, max(0.0, c + p1)), min(w_sq_max, max(0.0, c + p2)),
                          min(w_sq_max, max(0.0, c + p3)), min(w_sq_max, max(0.0, c + p4))),

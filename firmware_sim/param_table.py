@@ -27,9 +27,11 @@ af = TABLE_3_1
 CASCADE_PARAMS: list[ParamDef] = _gain_defs() + [
     ParamDef("PSC_XY_IMAX", F, 2.0, "m/s^2", 0.0, 1e7, "limit of the x/y position integrators"),
     ParamDef("PSC_Z_IMAX", F, 4.0, "m/s^2", 0.0, 1e7, "limit of the z position integrator"),
-    ParamDef("PSC_I_ZONE", F, 0.3, "m", 0.0, 1e6,
+    ParamDef("PSC_I_ZONE", F, 0.1, "m", 0.0, 1e6,
              "position integrators run only while the error is within this band"),
     ParamDef("ATC_IMAX", F, 20.0, "rad/s^2", 0.0, 1e7, "limit of the attitude integrators"),
+    ParamDef("ATC_I_ZONE", F, 0.05, "rad", 0.0, 1e6,
+             "attitude integrators run only while the error is within this band"),
     ParamDef("PSC_D_FLT_HZ", F, 0.0, "Hz", 0.0, 500.0,
              "low-pass cut-off on the measured velocity in the position D term (0 = none)"),
     ParamDef("ATC_D_FLT_HZ", F, 80.0, "Hz", 0.0, 1000.0,

@@ -1,7 +1,8 @@
 """The fixed-rate loop: the same code for every clock (lockstep, real time, paced).
 
-Each physics tick waits for its deadline on the clock, steps the vehicle, then runs the
-host's periodic callbacks (logging, telemetry) that are due, all on vehicle time.
+Each physics tick waits for its deadline on the clock, runs the firmware, then the host's
+periodic callbacks that are due (they see the state at t and the command just computed
+from it), then the physics; all on vehicle time.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ class Scheduler:
         self._tasks: list[tuple[RateGroup, Callable[[int], None]]] = []
 
     def every(self, rate_hz: float, callback: Callable[[int], None]) -> None:
-        """Call callback(t_us) at rate_hz on vehicle time (after the tick's physics)."""
+        """Call callback(t_us) at rate_hz on vehicle time (between control and physics)."""
         self._tasks.append((RateGroup(rate_hz, self.vehicle.t_us), callback))
 
     def run_until(self, end_us: int, should_stop: Callable[[], bool] | None = None) -> None:
@@ -27,7 +28,8 @@ class Scheduler:
                 return
             t = v.t_us
             clock.sleep_until_us(t)
+            v.control()
             for group, callback in tasks:
                 if group.due(t):
                     callback(t)
-            v.step()
+            v.advance()

@@ -62,8 +62,6 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
         return diverged
 
     sched.run_until(end_us, should_stop=blown_up)
-    if not diverged:
-        log.record(vehicle.t_us, vehicle)
     return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock)
 
 

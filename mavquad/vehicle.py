@@ -43,13 +43,21 @@ class Vehicle:
             volts = amps = math.nan
         return SensorSample(self.t_us, self.plant.estimate(), self.plant.on_ground, volts, amps)
 
-    def step(self) -> None:
-        """One physics tick."""
+    def control(self) -> None:
+        """First half of a tick: the firmware reads the sample at t and commands the motors."""
         self.motor_command = self.firmware.update(self.sample(), self.t_us)
+
+    def advance(self) -> None:
+        """Second half: the plant flies the command for one period; t moves on."""
         self.plant.step(self.motor_command, self.dt_s)
         if self.battery is not None:
             self.battery.step(self.plant.rotor_w, self.dt_s)
         self.t_us += self.period_us
+
+    def step(self) -> None:
+        """One physics tick."""
+        self.control()
+        self.advance()
 
 
 def cascade_params(preset: str = "tuned") -> ParamStore:
