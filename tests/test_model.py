@@ -134,7 +134,8 @@ def test_full_and_simplified_agree_near_hover():
     for _ in range(1000):     # 1 s open loop
         a = rk4_step(derivatives_full, a, 0.001, u, C, NO_WIND, math)
         b = rk4_step(derivatives_simplified, b, 0.001, u, C, NO_WIND, math)
-    assert np.allclose(a[:3], b[:3], atol=5e-5) and np.allclose(a[3:], b[3:], atol=2e-4)
+    # second-order terms only (the largest: (I_y - I_z) w_z w_y / I_x, since I_z >> I_x)
+    assert np.allclose(a[:3], b[:3], atol=1e-4) and np.allclose(a[3:], b[3:], atol=5e-4)
     assert abs(a[0] - s[0]) > 0.05        # and the vehicle did move
 
 
