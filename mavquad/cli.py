@@ -76,7 +76,8 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path):
 def _register_optional_commands() -> None:
     """Commands that live in their own modules (added as they exist)."""
     import importlib
-    for module, name in (("mavquad.cli_run", "run"),):
+    for module, name in (("mavquad.cli_run", "run"), ("mavquad.cli_paper", "paper"),
+                         ("mavquad.cli_paper", "plot"), ("mavquad.cli_paper", "tune")):
         try:
             mod = importlib.import_module(module)
         except ImportError as exc:
