@@ -65,11 +65,8 @@ def _cdeg_heading(yaw_rad: float) -> int:
 
 
 def origin_of(s: VehicleStatus) -> tuple[float, float, float]:
-    """Geodetic origin of pos_ned_m: the status's origin fields, or home when it has none."""
-    lat = getattr(s, "origin_lat_deg", math.nan)
-    if not math.isfinite(lat):
-        return s.home_lat_deg, s.home_lon_deg, s.home_alt_m
-    return lat, s.origin_lon_deg, s.origin_alt_m
+    """Geodetic origin of the local frame pos_ned_m is in (the boot position) [deg, deg, m]."""
+    return s.origin_lat_deg, s.origin_lon_deg, s.origin_alt_m
 
 
 def global_position(s: VehicleStatus) -> tuple[float, float, float]:
@@ -160,7 +157,7 @@ def extended_sys_state(s: VehicleStatus):
 
 
 def home_position(s: VehicleStatus):
-    x, y, z = frames.ned_from_global(s.home_lat_deg, s.home_lon_deg, s.home_alt_m, *origin_of(s))
+    x, y, z = s.home_ned_m
     return mavlink.MAVLink_home_position_message(
         _i32(s.home_lat_deg * 1e7), _i32(s.home_lon_deg * 1e7), _i32(s.home_alt_m * 1000.0),
         x, y, z, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, s.t_us)
@@ -228,6 +225,3 @@ def highres_imu(s: VehicleStatus):
         s.t_us, *acc, *s.rate_frd_rad_s, *mag, pressure, 0.0, alt, 20.0, 0x1FFF)
 
 
-def mission_current_empty():
-    """MISSION_CURRENT with no mission on board (missions are a later issue)."""
-    return mavlink.MAVLink_mission_current_message(0, UINT16_MAX, mavlink.MISSION_STATE_NO_MISSION, 0)

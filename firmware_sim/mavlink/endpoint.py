@@ -1,0 +1,328 @@
+"""The vehicle's MAVLink endpoint: decoded messages in, messages to send out.
+
+It never touches a socket (transports do) and never flies (the commander does, through
+commander_api.CommanderAPI, in NED/FRD and SI).  The host calls, from its one loop:
+
+    endpoint.handle(msg, peer, now_us)   # each decoded message; peer: the transport's id
+    endpoint.poll(now_us)                # -> [(message, peer or None = every peer)]
+    endpoint.count_comm_error(n)         # packets the transport dropped (bad CRC, garbage)
+    endpoint.peer_gone(peer)             # a client went away
+
+Messages come back as pymavlink `all`-dialect objects, not yet packed: the transport packs
+them with its own MAVLink(srcSystem=sysid, srcComponent=1) instance, MAVLink 2.  All times
+are vehicle time [us] passed in; nothing here reads a clock.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable, NamedTuple
+
+from pymavlink.dialects.v20 import all as mavlink
+
+from ..params import ParamStore
+from . import ftp, telemetry
+from .commands import ACCEPTED, DENIED, REJECTED, Commands, Outcome
+from .identity import Identity
+from .missions import Missions
+from .outbox import SEVERITY_ERROR, SEVERITY_WARNING, Outbox
+from .params_protocol import ParamProtocol
+from .setpoints import Setpoints
+from .streams import StreamScheduler
+
+STATE_CHECK_US = 10_000        # arming/mode changes made by the firmware itself show this fast
+NEVER = 2 ** 62
+
+CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+                | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
+# Version numbers clients parse (QGC warns below ArduCopter 4.0; MAVSDK logs PX4's).
+SW_VERSION = {"ardupilot": (4, 5, 7), "px4": (1, 15, 0)}
+UID_BASE = int.from_bytes(b"mavquad\x00", "big")
+
+
+class Sender(NamedTuple):
+    peer: object          # the transport's id for the client
+    sysid: int
+    compid: int
+
+
+class MavlinkEndpoint:
+    def __init__(self, commander, params: ParamStore, *, sysid: int = 1, profile: str = "ardupilot",
+                 save_params: Callable[[], str | None] | None = None,
+                 load_params: Callable[[], str | None] | None = None,
+                 setup_signing: Callable[[bytes, int], None] | None = None):
+        """`commander` implements CommanderAPI; `params` the one parameter store (with
+        param_defs.MAVLINK_PARAMS added for the stream rates; defaults apply without them).
+        `save_params()` / `load_params()` serve PREFLIGHT_STORAGE (None or a reason);
+        `setup_signing(key, initial_timestamp)` is called for a SETUP_SIGNING addressed to us.
+        """
+        self.commander = commander
+        self.params = params
+        self.identity = Identity(sysid, profile)
+        self.outbox = Outbox()
+        self.streams = StreamScheduler(params)
+        self.param_protocol = ParamProtocol(params, profile, self.outbox)
+        self.missions = Missions(self.outbox)
+        self.commands = Commands(self, save_params=save_params, load_params=load_params)
+        self.setpoints = Setpoints(commander, self.outbox)
+        self._setup_signing = setup_signing
+        # the commander's own STATUSTEXTs (arming, failsafes), if it queues any
+        self._pop_messages = getattr(commander, "pop_messages", None) or (lambda: ())
+        self._next_state_check_us = 0
+        self._shown_state: tuple | None = None
+        self._next_wake_us = 0
+        # comm counters: totals, and a window per SYS_STATUS for drop_rate_comm
+        self.errors_comm = 0
+        self.received = 0
+        self._window_errors = 0
+        self._window_received = 0
+        # diagnostics for tests and logs: messages ignored as not for us, handler faults
+        self.ignored_not_for_us = 0
+        self.handler_errors = 0
+        self.last_handler_error: BaseException | None = None
+        self._dispatch = {
+            "COMMAND_LONG": self._on_command, "COMMAND_INT": self._on_command,
+            "PARAM_REQUEST_LIST": self._on_param_request_list,
+            "PARAM_REQUEST_READ": self._on_param_request_read,
+            "PARAM_SET": self._on_param_set,
+            "FILE_TRANSFER_PROTOCOL": self._on_ftp,
+            "SET_POSITION_TARGET_LOCAL_NED": self._on_position_target,
+            "SET_POSITION_TARGET_GLOBAL_INT": self._on_position_target,
+            "SET_ATTITUDE_TARGET": self._on_attitude_target,
+            "MANUAL_CONTROL": self._on_manual_control,
+            "RC_CHANNELS_OVERRIDE": self._on_rc_override,
+            "SET_MODE": self._on_set_mode,
+            "REQUEST_DATA_STREAM": self._on_request_data_stream,
+            "PING": self._on_ping,
+            "TIMESYNC": self._on_timesync,
+            "SETUP_SIGNING": self._on_setup_signing,
+        }
+        for kind in Missions.MESSAGE_TYPES:
+            self._dispatch[kind] = self._on_mission
+        self._builders = {
+            mavlink.MAVLINK_MSG_ID_HEARTBEAT: self.identity.heartbeat,
+            mavlink.MAVLINK_MSG_ID_SYS_STATUS: self._sys_status,
+            mavlink.MAVLINK_MSG_ID_GPS_RAW_INT: telemetry.gps_raw_int,
+            mavlink.MAVLINK_MSG_ID_MISSION_CURRENT: self.missions.mission_current,
+            mavlink.MAVLINK_MSG_ID_ATTITUDE: telemetry.attitude,
+            mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: telemetry.attitude_quaternion,
+            mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: telemetry.local_position_ned,
+            mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: telemetry.global_position_int,
+            mavlink.MAVLINK_MSG_ID_VFR_HUD: telemetry.vfr_hud,
+            mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: telemetry.extended_sys_state,
+            mavlink.MAVLINK_MSG_ID_BATTERY_STATUS: telemetry.battery_status,
+            mavlink.MAVLINK_MSG_ID_HOME_POSITION: telemetry.home_position,
+            mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW: telemetry.servo_output_raw,
+            mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET: telemetry.attitude_target,
+            mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: telemetry.position_target_local_ned,
+            mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: telemetry.highres_imu,
+            mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.identity.current_mode,
+            mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version,
+        }
+
+    @property
+    def sysid(self) -> int:
+        return self.identity.sysid
+
+    @property
+    def compid(self) -> int:
+        return self.identity.compid
+
+    # --- the interface ---------------------------------------------------------------
+    def handle(self, msg, peer, now_us: int) -> None:
+        """One decoded message from `peer`. Never raises for bad input."""
+        kind = msg.get_type()
+        if kind.startswith("UNKNOWN") or kind == "BAD_DATA":
+            self.count_comm_error()               # pymavlink's unchecked unknown ids
+            return
+        self.received += 1
+        self._window_received += 1
+        sender = Sender(peer, msg.get_srcSystem(), msg.get_srcComponent())
+        if sender.sysid == self.identity.sysid and sender.compid == self.identity.compid:
+            return                                # our own packet echoed back
+        handler = self._dispatch.get(kind)
+        if handler is None:
+            return                                # heartbeats of stations, telemetry, ...
+        try:
+            handler(msg, sender, now_us)
+        except Exception as exc:                  # noqa: BLE001 - bad input never stops the loop
+            self.handler_errors += 1
+            self.last_handler_error = exc
+            self.outbox.statustext(f"internal error on {kind}: {type(exc).__name__}", SEVERITY_ERROR,
+                                   now_us=now_us, quiet_us=1_000_000)
+        self._next_wake_us = 0
+
+    def poll(self, now_us: int) -> list[tuple[object, object | None]]:
+        """Messages to send now: (message, peer) with peer None meaning every peer."""
+        if now_us < self._next_wake_us and not self.outbox:
+            return []
+        status = None
+        out = self.outbox.take()
+        if now_us >= self._next_state_check_us:
+            status = self.commander.status()
+            self._next_state_check_us = now_us + STATE_CHECK_US
+            for severity, text in self._pop_messages():
+                self.outbox.statustext(text, severity, now_us=now_us)
+            shown = (status.armed, self.identity.custom_mode(status))
+            if shown != self._shown_state:
+                if self._shown_state is not None:  # an extra heartbeat right after a change
+                    out.append((self.identity.heartbeat(status), None))
+                    out.append((self.identity.current_mode(status), None))
+                self._shown_state = shown
+        due = self.streams.due(now_us)
+        if due:
+            if status is None:
+                status = self.commander.status()
+            for msg_id in due:
+                msg = self._build(msg_id, status)
+                if msg is not None:
+                    out.append((msg, None))
+        out.extend(self.param_protocol.poll(now_us))
+        out.extend(self.outbox.take())            # STATUSTEXTs queued while building
+        self._next_wake_us = min(self.streams.next_wake_us, self._next_state_check_us,
+                                 self.param_protocol.next_wake_us(now_us))
+        return out
+
+    def count_comm_error(self, n: int = 1) -> None:
+        """The transport dropped `n` packets (bad CRC, garbage, truncated, unknown id)."""
+        if n > 0:
+            self.errors_comm += n
+            self._window_errors += n
+
+    def peer_gone(self, peer) -> None:
+        self.param_protocol.peer_gone(peer)
+        self.commands.forget_peer(peer)
+
+    # --- for the command handlers -----------------------------------------------------
+    def change_mode(self, custom_mode: int, sub_mode: int | None = None) -> Outcome:
+        status = self.commander.status()
+        mode, reason = self.identity.decode_mode(custom_mode, status.mode, sub_mode)
+        if mode is None:
+            return Outcome(DENIED, reason)
+        reason = self.commander.set_mode(mode)
+        return Outcome(ACCEPTED) if reason is None else Outcome(REJECTED, reason)
+
+    def one_shot(self, msg_id: int, param2: float = 0.0) -> list | None:
+        """REQUEST_MESSAGE: the message(s), or None when not available."""
+        if msg_id == mavlink.MAVLINK_MSG_ID_AVAILABLE_MODES:
+            index = int(param2) if math.isfinite(param2) and param2 > 0 else 0
+            return self.identity.available_modes(index) or None
+        if msg_id not in self._builders:
+            return None
+        msg = self._build(msg_id, self.commander.status())
+        return None if msg is None else [msg]
+
+    def rebooted(self) -> None:
+        """The commander reset the vehicle: streams back to their parameter rates."""
+        self.streams.reset()
+        self._next_state_check_us = 0
+
+    # --- builders ------------------------------------------------------------------
+    def _build(self, msg_id: int, status):
+        return self._builders[msg_id](status)
+
+    def _prearm_ok(self) -> bool:
+        """SYS_STATUS's PREARM_CHECK health: the commander's prearm_reason() (optional)."""
+        check = getattr(self.commander, "prearm_reason", None)
+        return check is None or check() is None
+
+    def _sys_status(self, status):
+        total = self._window_received + self._window_errors
+        drop = int(round(10000.0 * self._window_errors / total)) if total else 0
+        self._window_received = self._window_errors = 0
+        return telemetry.sys_status(status, self._prearm_ok(), drop, self.errors_comm)
+
+    def _autopilot_version(self, status):
+        major, minor, patch = SW_VERSION[self.identity.profile]
+        version = major << 24 | minor << 16 | patch << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
+            UID_BASE + self.identity.sysid)
+
+    # --- handlers --------------------------------------------------------------------
+    def _for_us(self, msg, system_field: str = "target_system",
+                component_field: str | None = "target_component") -> bool:
+        comp = getattr(msg, component_field) if component_field else None
+        if self.identity.targets_us(getattr(msg, system_field), comp):
+            return True
+        self.ignored_not_for_us += 1
+        return False
+
+    def _on_command(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.commands.handle(msg, sender, now_us)
+            self._next_state_check_us = 0       # show a mode/arming change at once
+
+    def _on_param_request_list(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.param_protocol.request_list(sender)
+
+    def _on_param_request_read(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.param_protocol.request_read(msg, sender)
+
+    def _on_param_set(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.param_protocol.set(msg, sender, now_us)
+
+    def _on_ftp(self, msg, sender, now_us):
+        if self._for_us(msg):
+            answer = ftp.reply(msg, sender)
+            if answer is not None:
+                self.outbox.add(answer, sender.peer)
+
+    def _on_position_target(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.setpoints.position_target(msg, now_us)
+
+    def _on_attitude_target(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.setpoints.attitude_target(msg, now_us)
+
+    def _on_manual_control(self, msg, sender, now_us):
+        if self._for_us(msg, "target", None):
+            self.setpoints.manual_control(msg)
+
+    def _on_rc_override(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.setpoints.rc_override(msg)
+
+    def _on_set_mode(self, msg, sender, now_us):
+        if not self._for_us(msg, "target_system", None):
+            return
+        if not msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            outcome = Outcome(DENIED, "set mode: only custom modes are supported")
+        else:
+            outcome = self.change_mode(msg.custom_mode)
+        # ArduPilot answers SET_MODE with a COMMAND_ACK whose command is the message id
+        self.outbox.add(mavlink.MAVLink_command_ack_message(
+            mavlink.MAVLINK_MSG_ID_SET_MODE, outcome.result, 0, 0, sender.sysid, sender.compid),
+            sender.peer)
+        if outcome.reason:
+            self.outbox.statustext(outcome.reason, SEVERITY_WARNING, now_us=now_us)
+        self._next_state_check_us = 0
+
+    def _on_request_data_stream(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.streams.request_data_stream(msg.req_stream_id, msg.req_message_rate,
+                                             bool(msg.start_stop))
+
+    def _on_mission(self, msg, sender, now_us):
+        if self._for_us(msg):
+            self.missions.handle(msg, sender, now_us)
+
+    def _on_ping(self, msg, sender, now_us):
+        if msg.target_system == 0 and msg.target_component == 0:    # a request, not an answer
+            self.outbox.add(mavlink.MAVLink_ping_message(
+                msg.time_usec, msg.seq, sender.sysid, sender.compid), sender.peer)
+
+    def _on_timesync(self, msg, sender, now_us):
+        if msg.tc1 == 0:                                           # a request
+            self.outbox.add(mavlink.MAVLink_timesync_message(now_us * 1000, msg.ts1), sender.peer)
+
+    def _on_setup_signing(self, msg, sender, now_us):
+        if self._setup_signing is not None and self._for_us(msg):
+            self._setup_signing(bytes(bytearray(msg.secret_key)), msg.initial_timestamp)

@@ -1,0 +1,174 @@
+"""The MAVLink parameter protocol over the one parameter table (firmware_sim.params).
+
+- PARAM_REQUEST_LIST: every parameter once, to the requester, indices dense 0..count-1 and
+  param_count constant; sent paced (SR_PARAM_LIST per second of vehicle time) so a burst
+  does not overflow a client's socket.  A new request from the same peer starts over.
+- PARAM_REQUEST_READ by name or index: one PARAM_VALUE to the requester (PARAM_ERROR if
+  there is no such parameter).
+- PARAM_SET: PARAM_VALUE with the same name and type to every peer; a refused value is
+  answered with the unchanged value, a STATUSTEXT saying why and a PARAM_ERROR.
+- Profile aliases (commander_params.PROFILE_ALIASES): extra entries after the table, e.g.
+  PILOT_TKOFF_ALT [cm] for ardupilot or MIS_TAKEOFF_ALT [m] for px4, each a scaled view of
+  one of our parameters.  Setting either name updates both on the wire.
+
+Values travel as float32; integers are C-cast (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST).
+"""
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from typing import NamedTuple
+
+from pymavlink.dialects.v20 import all as mavlink
+
+from ..params import PARAM_TYPE_INT, ParamError, ParamStore
+from .outbox import SEVERITY_WARNING, Outbox
+from .param_defs import PARAM_LIST_RATE
+
+try:                                   # the commander's alias table (B2's module)
+    from ..commander_params import PROFILE_ALIASES
+except ImportError:                    # pragma: no cover - the table is optional
+    PROFILE_ALIASES = {}
+
+MAX_BURST = 20                         # PARAM_VALUEs in one poll at most
+
+
+class WireParam(NamedTuple):
+    name: str        # name on the wire
+    internal: str    # name in the store
+    scale: float     # wire value = store value * scale
+
+
+def _wire_type(param_type: str) -> int:
+    return mavlink.MAV_PARAM_TYPE_INT32 if param_type == PARAM_TYPE_INT else mavlink.MAV_PARAM_TYPE_REAL32
+
+
+class ParamProtocol:
+    def __init__(self, params: ParamStore, profile: str, outbox: Outbox):
+        self._params = params
+        self._profile = profile
+        self._outbox = outbox
+        self._table: list[WireParam] = []
+        self._by_name: dict[str, int] = {}
+        self._table_size = -1
+        self._pending: OrderedDict[object, list[int]] = OrderedDict()  # peer -> indices left (reversed)
+        self._tokens = 0.0
+        self._last_us: int | None = None
+
+    # --- the wire table ------------------------------------------------------------
+    def _refresh(self) -> None:
+        """(Re)build the wire table when the store grew (the host adds parameters late)."""
+        if self._table_size == len(self._params):
+            return
+        table = [WireParam(d.name, d.name, 1.0) for d in self._params.definitions()]
+        for alias, ours, scale in PROFILE_ALIASES.get(self._profile, []):
+            if ours in self._params and alias not in self._params and math.isfinite(scale) and scale:
+                table.append(WireParam(alias, ours, float(scale)))
+        self._table = table
+        self._by_name = {p.name: i for i, p in enumerate(table)}
+        self._table_size = len(self._params)
+
+    @property
+    def count(self) -> int:
+        self._refresh()
+        return len(self._table)
+
+    def names(self) -> list[str]:
+        self._refresh()
+        return [p.name for p in self._table]
+
+    def value_message(self, index: int) -> mavlink.MAVLink_param_value_message:
+        self._refresh()
+        p = self._table[index]
+        d = self._params.definition(p.internal)
+        value = self._params[p.internal] * p.scale
+        return mavlink.MAVLink_param_value_message(
+            p.name.encode("ascii"), value, _wire_type(d.type), len(self._table), index)
+
+    def _error(self, sender, name: str, index: int, code: int):
+        return mavlink.MAVLink_param_error_message(
+            sender.sysid, sender.compid, name.encode("ascii", errors="replace")[:16], index, code)
+
+    # --- requests --------------------------------------------------------------------
+    def request_list(self, sender) -> None:
+        self._refresh()
+        self._pending.pop(sender.peer, None)
+        self._pending[sender.peer] = list(range(len(self._table) - 1, -1, -1))
+
+    def request_read(self, msg, sender) -> None:
+        self._refresh()
+        if msg.param_index >= 0:
+            index = msg.param_index if msg.param_index < len(self._table) else None
+            name = str(msg.param_index)
+        else:
+            name = msg.param_id
+            index = self._by_name.get(name)
+        if index is None:
+            self._outbox.add(self._error(sender, msg.param_id if msg.param_index < 0 else "",
+                                         msg.param_index if msg.param_index >= 0 else -1,
+                                         mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST), sender.peer)
+            return
+        self._outbox.add(self.value_message(index), sender.peer)
+
+    def set(self, msg, sender, now_us: int) -> None:
+        self._refresh()
+        name = msg.param_id
+        index = self._by_name.get(name)
+        if index is None:
+            self._outbox.add(self._error(sender, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST),
+                             sender.peer)
+            self._outbox.statustext(f"unknown parameter {name}", SEVERITY_WARNING)
+            return
+        p = self._table[index]
+        try:
+            self._params.set(p.internal, float(msg.param_value) / p.scale)
+        except ParamError as exc:
+            # the unchanged value tells the client its set did not take
+            self._outbox.add(self.value_message(index))
+            self._outbox.add(self._error(sender, name, index, mavlink.MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE),
+                             sender.peer)
+            reason = str(exc)
+            if p.name != p.internal:
+                reason = f"{p.name}: refused ({reason})"
+            self._outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
+            return
+        self._outbox.add(self.value_message(index))
+        for i, other in enumerate(self._table):        # the same value under its other names
+            if other.internal == p.internal and i != index:
+                self._outbox.add(self.value_message(i))
+
+    def peer_gone(self, peer) -> None:
+        self._pending.pop(peer, None)
+
+    # --- paced list sending ---------------------------------------------------------
+    def poll(self, now_us: int) -> list[tuple[object, object | None]]:
+        if not self._pending:
+            self._last_us = now_us
+            return []
+        rate = self._params[PARAM_LIST_RATE] if PARAM_LIST_RATE in self._params else 500.0
+        if self._last_us is None:
+            self._last_us = now_us
+            self._tokens = 1.0
+        else:
+            self._tokens = min(float(MAX_BURST), self._tokens + (now_us - self._last_us) * 1e-6 * rate)
+            self._last_us = now_us
+        out = []
+        while self._tokens >= 1.0 and self._pending:
+            peer, left = next(iter(self._pending.items()))
+            index = left.pop()
+            if index < len(self._table):
+                out.append((self.value_message(index), peer))
+            self._tokens -= 1.0
+            # round robin between peers that fetch at the same time
+            self._pending.move_to_end(peer)
+            if not left:
+                del self._pending[peer]
+        return out
+
+    def next_wake_us(self, now_us: int) -> int:
+        """When poll() has something to send next (far future when idle)."""
+        if not self._pending:
+            return 2 ** 62
+        rate = self._params[PARAM_LIST_RATE] if PARAM_LIST_RATE in self._params else 500.0
+        missing = max(0.0, 1.0 - self._tokens)
+        return now_us + int(math.ceil(missing * 1e6 / rate))
