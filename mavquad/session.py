@@ -63,7 +63,9 @@ class Session:
         self._land_at_home()
         self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
                                    on_reboot=self._land_at_home)
-        self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile)
+        self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
+                                        save_params=self._save_params,
+                                        load_params=self._load_params)
         self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log)
@@ -75,6 +77,26 @@ class Session:
         """Landed, level, rotors stopped, at the origin (and the battery full again)."""
         self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
         self.battery.reset()
+
+    def _save_params(self) -> str | None:
+        """PREFLIGHT_STORAGE save: write the --params file now."""
+        if self.param_file is None:
+            return "no parameter file: start with --params FILE"
+        try:
+            self.param_file.save(time.monotonic())
+        except OSError as e:
+            return f"cannot save parameters: {e.strerror or e}"
+        return None
+
+    def _load_params(self) -> str | None:
+        """PREFLIGHT_STORAGE load: read the --params file again."""
+        if self.param_file is None:
+            return "no parameter file: start with --params FILE"
+        try:
+            warnings = load_params(self.params, self.param_file.path)
+        except (ParamFileError, OSError) as e:
+            return str(e)
+        return warnings[0] if warnings else None
 
     def _housekeeping(self) -> None:
         if self.param_file is not None:

@@ -1,0 +1,207 @@
+#!/usr/bin/env python3
+"""Benchmarks of `mavquad run` over MAVLink (figures printed, nothing asserted):
+
+1. time from starting the command to the first HEARTBEAT at a listening station;
+2. COMMAND_LONG -> COMMAND_ACK round trip at 1x (median, p99 over N commands);
+3. the real-time factor `run` holds with its default streams and one client, landed and
+   hovering, at the highest --speed it keeps up with (achieved >= 95 % of asked);
+4. tick lateness at 1x with three clients (the loop's own measurement, --stats).
+
+Usage: python tools/bench_mavlink.py [--quick] [--commands N]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+
+from pymavlink import mavutil  # noqa: E402
+
+from mavquad.run_process import RunProcess, free_udp_port, run_command  # noqa: E402
+
+mavlink = mavutil.mavlink
+
+
+def _client(port: int, sysid: int = 255):
+    c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=sysid,
+                                   source_component=190, dialect="all")
+    c.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    deadline = time.monotonic() + 15
+    while time.monotonic() < deadline:
+        m = c.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+        if m is not None and m.get_srcComponent() == 1:
+            c.target_system = m.get_srcSystem()
+            return c
+        c.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+    raise RuntimeError("no heartbeat")
+
+
+def first_heartbeat(runs: int) -> list[float]:
+    times = []
+    for _ in range(runs):
+        port = free_udp_port()
+        station = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="all")
+        t0 = time.monotonic()
+        proc = subprocess.Popen(run_command("--link", f"udpout:127.0.0.1:{port}"),
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        m = station.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
+        times.append(time.monotonic() - t0 if m is not None else float("nan"))
+        proc.send_signal(signal.SIGINT)
+        proc.wait(10)
+        station.close()
+    return times
+
+
+def _wait_ack(c, cmd: int, timeout: float = 2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        m = c.recv_match(type="COMMAND_ACK", blocking=True, timeout=deadline - time.monotonic())
+        if m is not None and m.command == cmd:
+            return m
+    return None
+
+
+def ack_latency(n: int) -> list[float]:
+    with RunProcess("--link", "udpin:127.0.0.1:0") as rp:
+        c = _client(rp.port(0))
+        cmd = mavlink.MAV_CMD_REQUEST_MESSAGE
+        lat = []
+        for i in range(n):
+            t0 = time.perf_counter()
+            c.mav.command_long_send(c.target_system, 1, cmd, 0,
+                                    mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0)
+            if _wait_ack(c, cmd) is not None:
+                lat.append(time.perf_counter() - t0)
+            time.sleep(0.005)
+        return lat
+
+
+def _take_off(c, alt_m: float = 5.0) -> bool:
+    c.mav.set_mode_send(c.target_system, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
+    time.sleep(0.2)
+    for _ in range(20):
+        c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                1, 0, 0, 0, 0, 0, 0)
+        ack = _wait_ack(c, mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
+        if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
+            break
+        time.sleep(0.2)
+    c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_NAV_TAKEOFF, 0,
+                            0, 0, 0, 0, 0, 0, alt_m)
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        m = c.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=1)
+        if m is not None and m.relative_alt > (alt_m - 0.3) * 1000:
+            return True
+    return False
+
+
+def achieved_factor(speed: float, flying: bool, wall_s: float) -> tuple[float, dict]:
+    """Vehicle seconds per wall second seen by a client, and the loop's own stats."""
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats")
+    try:
+        c = _client(rp.port(0))
+        if flying and not _take_off(c):
+            return float("nan"), {}
+        samples = []
+        t_end = time.monotonic() + wall_s
+        while time.monotonic() < t_end:
+            m = c.recv_match(type="ATTITUDE", blocking=True, timeout=1)
+            if m is not None:
+                samples.append((time.monotonic(), m.time_boot_ms / 1000.0))
+    finally:
+        rp.stop()
+    stats = {}
+    for line in rp.stderr_lines:
+        if line.startswith("{"):
+            stats = json.loads(line)
+    if len(samples) < 2:
+        return float("nan"), stats
+    # skip the first half second (start-up, take-off transient)
+    t0 = next((s for s in samples if s[0] >= samples[0][0] + 0.5), samples[0])
+    t1 = samples[-1]
+    return (t1[1] - t0[1]) / (t1[0] - t0[0]), stats
+
+
+def max_speed(flying: bool, speeds, wall_s: float):
+    best = None
+    rows = []
+    for s in speeds:
+        f, st = achieved_factor(s, flying, wall_s)
+        rows.append((s, f, st.get("late_p99_us"), st.get("slips")))
+        if f == f and f >= 0.95 * s:
+            best = (s, f)
+        else:
+            break
+    return best, rows
+
+
+def lateness_three_clients(wall_s: float) -> dict:
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--link", "tcpin:127.0.0.1:0", "--stats")
+    try:
+        clients = [_client(rp.port(0), 255), _client(rp.port(0), 254),
+                   mavutil.mavlink_connection(f"tcp:127.0.0.1:{rp.port(1)}", source_system=253,
+                                              dialect="all")]
+        t_end = time.monotonic() + wall_s
+        while time.monotonic() < t_end:
+            for c in clients:
+                while c.recv_match(blocking=False) is not None:
+                    pass
+            clients[0].mav.heartbeat_send(6, 8, 0, 0, 0)
+            time.sleep(0.01)
+    finally:
+        rp.stop()
+    for line in rp.stderr_lines:
+        if line.startswith("{"):
+            return json.loads(line)
+    return {}
+
+
+def _pct(xs, q):
+    xs = sorted(xs)
+    return xs[min(len(xs) - 1, int(q * len(xs)))] if xs else float("nan")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer runs, shorter windows")
+    ap.add_argument("--commands", type=int, default=200)
+    args = ap.parse_args()
+    window = 3.0 if args.quick else 6.0
+
+    hb = first_heartbeat(3 if args.quick else 5)
+    print(f"first HEARTBEAT after start: median {statistics.median(hb) * 1000:.0f} ms, "
+          f"max {max(hb) * 1000:.0f} ms over {len(hb)} starts")
+
+    lat = ack_latency(args.commands)
+    print(f"COMMAND_LONG -> COMMAND_ACK at 1x: median {statistics.median(lat) * 1000:.2f} ms, "
+          f"p99 {_pct(lat, 0.99) * 1000:.2f} ms, max {max(lat) * 1000:.2f} ms "
+          f"over {len(lat)} commands")
+
+    speeds = (10, 20, 30, 40, 50, 60, 80, 100, 150, 200)
+    for flying in (False, True):
+        best, rows = max_speed(flying, speeds, window)
+        what = "hovering at 5 m" if flying else "landed"
+        for s, f, p99, slips in rows:
+            print(f"  {what}: --speed {s:g} -> achieved {f:.1f}x (tick lateness p99 "
+                  f"{p99} us, slips {slips})")
+        print(f"real-time factor held ({what}, default streams, one client): "
+              + (f"{best[1]:.1f}x at --speed {best[0]:g}" if best else "below 10x"))
+
+    st = lateness_three_clients(window * 2)
+    print(f"tick lateness at 1x, three clients (2 UDP, 1 TCP), {st.get('wall_s')} s: "
+          f"mean {st.get('late_mean_us')} us, p50 {st.get('late_p50_us')} us, "
+          f"p99 {st.get('late_p99_us')} us, max {st.get('late_max_us')} us, "
+          f"slips {st.get('slips')}")
+
+
+if __name__ == "__main__":
+    main()
