@@ -69,7 +69,7 @@ class Commander(FlightModes):
         self.initial_mode = initial_mode
         self.firmware = None
         self._prearm_hooks: list[Callable[[], str | None]] = []
-        self.land = LandDetector()
+        self.land_detector = LandDetector()
         self.traj = Trajectory()
         self.yaw = YawSlew()
         self.guided = GuidedTarget()
@@ -122,11 +122,11 @@ class Commander(FlightModes):
         self._man_fs = False
         self.guided.clear_to_hold()
         self.guided.t_us = -(1 << 62)
-        self.land.reset(landed=True)
+        self.land_detector.reset(landed=True)
 
     def _configure_land_detector(self) -> None:
         p = self.params
-        self.land.configure(p["LAND_DET_THR"], p["LAND_DET_VZ"], p["LAND_DET_TIME"])
+        self.land_detector.configure(p["LAND_DET_THR"], p["LAND_DET_VZ"], p["LAND_DET_TIME"])
 
     # --- the cascade's scale --------------------------------------------------------
     def _hover_n(self) -> float:
@@ -168,8 +168,8 @@ class Commander(FlightModes):
         self._track_battery(sample, dt)
         fw_att = getattr(self.firmware, "attitude_setpoint", None)
         demand = fw_att.thrust_n if (self.armed and fw_att is not None) else 0.0
-        self.land.update(t_us, sample.on_ground, est.vz_m_s, demand, self._hover_n())
-        if self.flying and not self.land.landed:
+        self.land_detector.update(t_us, sample.on_ground, est.vz_m_s, demand, self._hover_n())
+        if self.flying and not self.land_detector.landed:
             self._left_ground = True
         if not self.armed:
             return None
@@ -201,7 +201,7 @@ class Commander(FlightModes):
     def _failsafes(self) -> None:
         p, t = self.params, self._t_us
         # Manual control lost while flying STABILIZE: nothing holds the throttle -> LAND.
-        if self.mode == "STABILIZE" and not self.land.landed and not self._sticks_fresh():
+        if self.mode == "STABILIZE" and not self.land_detector.landed and not self._sticks_fresh():
             self.message(SEV_CRITICAL, "Manual control lost: LAND")
             self._enter_mode("LAND")
         v = self._sample.battery_v
@@ -228,7 +228,7 @@ class Commander(FlightModes):
 
     def _auto_disarm(self) -> bool:
         p, t = self.params, self._t_us
-        if self.flying or not self.land.landed:
+        if self.flying or not self.land_detector.landed:
             self._idle_since_us = None
             return False
         if self.mode == "LAND" or (self.mode == "RTL"):
@@ -263,7 +263,7 @@ class Commander(FlightModes):
             return "navigation solution not valid"
         if self.mode in NOT_ARMABLE:
             return f"mode {self.mode} is not armable"
-        if not self.land.landed:
+        if not self.land_detector.landed:
             return "not landed"
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(e.phi_rad) * math.cos(e.theta_rad)))))
         if tilt > p["ARM_TILT_DEG"]:
@@ -312,7 +312,7 @@ class Commander(FlightModes):
     def disarm(self, force: bool = False) -> str | None:
         if not self.armed:
             return None
-        if not force and not self.land.landed:
+        if not force and not self.land_detector.landed:
             return "in flight: land first (or force)"
         self._disarm("Disarmed" + (" (forced)" if force else ""))
         return None
@@ -334,7 +334,7 @@ class Commander(FlightModes):
             return None
         if mode == "AUTO":
             return "AUTO: no mission"
-        if (mode == "STABILIZE" and self.armed and not self.land.landed and not self._sticks_fresh()):
+        if (mode == "STABILIZE" and self.armed and not self.land_detector.landed and not self._sticks_fresh()):
             return "STABILIZE needs manual control input"
         self._enter_mode(mode)
         return None
@@ -344,7 +344,7 @@ class Commander(FlightModes):
             return
         self.mode = mode
         s = self._sample
-        self.flying = self.armed and s is not None and not self.land.landed
+        self.flying = self.armed and s is not None and not self.land_detector.landed
         if mode != "GUIDED":
             self.takeoff_z = None
         self._landed_since_us = None
@@ -600,7 +600,7 @@ class Commander(FlightModes):
         in_landing = self.armed and self.flying and (
             self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land"))
         return VehicleStatus(
-            t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land.landed,
+            t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land_detector.landed,
             in_takeoff=self.armed and self.takeoff_z is not None, in_landing=in_landing,
             pos_ned_m=pos, vel_ned_m_s=vel, acc_ned_m_s2=acc,
             roll_rad=rpy[0], pitch_rad=rpy[1], yaw_rad=rpy[2], rate_frd_rad_s=rates,

@@ -121,7 +121,7 @@ class FlightModes:
     def _check_touchdown(self) -> bool:
         """While flying: True (and flying cleared) once the vehicle has settled on the ground."""
         t = self._t_us
-        if not self.land.landed:
+        if not self.land_detector.landed:
             self._left_ground = True
             self._landed_since_us = None
             return False
@@ -141,11 +141,11 @@ class FlightModes:
     def _run_stabilize(self, est: Estimate, dt: float) -> AttitudeSetpoint:
         x, y, z, r = self._sticks_now() if self._sticks_fresh() else (0.0, 0.0, 0.0, 0.0)
         phi, theta = self._stick_angles(x, y)
-        if self.land.landed:
+        if self.land_detector.landed:
             self.yaw.reset(est.psi_rad)        # no heading wind-up on the ground
         else:
             self._pilot_yaw(r, dt)
-        self.flying = not self.land.landed
+        self.flying = not self.land_detector.landed
         thrust = max(self.params["MOT_SPIN_ARM"] * self._hover_n(),
                      stick_thrust(z, self._hover_n(), self._max_n()))
         return AttitudeSetpoint(phi, theta, self.yaw.psi, self.yaw.rate, thrust)
