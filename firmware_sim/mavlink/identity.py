@@ -98,9 +98,9 @@ class Identity:
     def __init__(self, sysid: int, profile: str):
         if profile not in PROFILES:
             raise ValueError(f"unknown profile {profile!r} (choose from {', '.join(PROFILES)})")
-        if not 1 <= sysid <= 250:
-            # 0 is the broadcast id; 245..255 are ground stations and MAVSDK by convention
-            raise ValueError(f"sysid {sysid} outside 1..250")
+        if not 1 <= sysid <= 254 or sysid == 245:
+            # 0 is the broadcast id; 255 (ground stations) and 245 (MAVSDK) are the clients'
+            raise ValueError(f"sysid {sysid} not allowed (1..254, not 245)")
         self.sysid = sysid
         self.compid = AUTOPILOT_COMPID
         self.profile = profile
