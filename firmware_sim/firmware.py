@@ -46,6 +46,13 @@ class Firmware:
         self.motor_command: MotorCommand = MOTORS_OFF
         self._active = False
 
+    @property
+    def next_due_us(self) -> int:
+        """The next vehicle time at which update() has work to do; before it, update()
+        returns the held command, so a host may skip the call (and the sample)."""
+        a, b = self.position_group.next_due_us, self.attitude_group.next_due_us
+        return a if a < b else b
+
     def update(self, sample: SensorSample, t_us: int) -> MotorCommand:
         dt_pos = self.position_group.due(t_us)
         if dt_pos:

@@ -10,7 +10,7 @@ The flags of what was limited go back to the integrators (anti-windup).
 """
 from __future__ import annotations
 
-from .types import MotorCommand, Saturation, VirtualInputs
+from .types import NO_SATURATION, MotorCommand, Saturation, VirtualInputs
 
 
 def allocate(w_sq: MotorCommand, b: float, l: float, d: float) -> VirtualInputs:
@@ -66,7 +66,15 @@ def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tupl
         c, s1 = w_sq_max - hi, (1 if c > w_sq_max - hi + tol else 0)
     if c < -lo:
         c, s1 = -lo, (-1 if c < -lo - tol else 0)
-    # max/min(0, ...) only absorb rounding: the steps above keep every w^2 in range.
-    return (MotorCommand(min(w_sq_max, max(0.0, c + p1)), min(w_sq_max, max(0.0, c + p2)),
-                         min(w_sq_max, max(0.0, c + p3)), min(w_sq_max, max(0.0, c + p4))),
-            Saturation(s1, s2, s3, s4))
+    w1, w2, w3, w4 = c + p1, c + p2, c + p3, c + p4
+    # Only rounding can leave the range here: clamp with comparisons (cheaper than calls).
+    if w1 < 0.0: w1 = 0.0  # noqa: E701
+    if w2 < 0.0: w2 = 0.0  # noqa: E701
+    if w3 < 0.0: w3 = 0.0  # noqa: E701
+    if w4 < 0.0: w4 = 0.0  # noqa: E701
+    if w1 > w_sq_max: w1 = w_sq_max  # noqa: E701
+    if w2 > w_sq_max: w2 = w_sq_max  # noqa: E701
+    if w3 > w_sq_max: w3 = w_sq_max  # noqa: E701
+    if w4 > w_sq_max: w4 = w_sq_max  # noqa: E701
+    sat = NO_SATURATION if not (s1 or s2 or s3 or s4) else Saturation(s1, s2, s3, s4)
+    return MotorCommand(w1, w2, w3, w4), sat

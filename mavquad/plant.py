@@ -75,6 +75,7 @@ class Plant:
             rotor_w = (w, w, w, w)
         self.rotor_w = tuple(rotor_w)
         self.inputs = rotor_inputs(*self.rotor_w, self.constants)
+        self._last_cmd = None
 
     def _wind(self, dt_s: float) -> tuple[float, float, float]:
         wx, wy, wz = self.config.wind_xyz_m_s
@@ -111,10 +112,14 @@ class Plant:
 
     def step(self, cmd: MotorCommand, dt_s: float) -> None:
         """Advance by dt_s with the motor command held."""
-        self.rotor_w = self._rotors(cmd, dt_s)
         c = self.constants
-        u = rotor_inputs(*self.rotor_w, c)
-        self.inputs = u
+        if cmd is not self._last_cmd or self.airframe.motor_tau_s > 0.0:
+            # Ideal motors reach a held command at once: recompute only when it changes
+            # (the attitude loop runs at 400 Hz, the physics at 1 kHz).
+            self.rotor_w = self._rotors(cmd, dt_s)
+            self.inputs = rotor_inputs(*self.rotor_w, c)
+            self._last_cmd = cmd
+        u = self.inputs
         wind = self._wind(dt_s)
         s = self.state
         if self.on_ground:

@@ -44,8 +44,10 @@ class Vehicle:
         return SensorSample(self.t_us, self.plant.estimate(), self.plant.on_ground, volts, amps)
 
     def control(self) -> None:
-        """First half of a tick: the firmware reads the sample at t and commands the motors."""
-        self.motor_command = self.firmware.update(self.sample(), self.t_us)
+        """First half of a tick: the firmware reads the sample at t and commands the motors
+        (skipped while none of its rate groups is due: the ESCs hold the last command)."""
+        if self.t_us >= self.firmware.next_due_us:
+            self.motor_command = self.firmware.update(self.sample(), self.t_us)
 
     def advance(self) -> None:
         """Second half: the plant flies the command for one period; t moves on."""
