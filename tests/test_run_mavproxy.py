@@ -1,0 +1,126 @@
+"""Black-box: a MAVProxy session through its stdin, as a user types it (MAVLINK.md,
+"Driving MAVProxy from a test"), with a pymavlink observer on a second link checking what
+the vehicle really did."""
+from __future__ import annotations
+
+import importlib.util
+import queue
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from pymavlink import mavutil
+
+from mavquad.run_process import RunProcess, free_udp_port
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
+                                reason="MAVProxy is not installed")
+mavlink = mavutil.mavlink
+
+
+def _mavproxy_cmd() -> list[str]:
+    script = shutil.which("mavproxy.py") or str(Path(sys.executable).with_name("mavproxy.py"))
+    return [sys.executable, script]
+
+
+class MavProxy:
+    def __init__(self, master: str, cwd: Path):
+        self.proc = subprocess.Popen(
+            _mavproxy_cmd() + [f"--master={master}", "--no-state"], cwd=cwd,
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            bufsize=1)
+        self.lines: list[str] = []
+        self._q: queue.Queue[str] = queue.Queue()
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self):
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip())
+            self._q.put(line.rstrip())
+
+    def send(self, text: str) -> None:
+        self.proc.stdin.write(text + "\n")
+        self.proc.stdin.flush()
+
+    def expect(self, words: str, timeout: float = 20.0) -> str | None:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            try:
+                line = self._q.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            if words in line:
+                return line
+        return None
+
+    def close(self):
+        if self.proc.poll() is None:
+            try:
+                self.send("exit")
+                self.proc.stdin.close()
+                self.proc.wait(5)
+            except (OSError, subprocess.TimeoutExpired):
+                self.proc.kill()
+                self.proc.wait()
+
+
+def _observer(port: int):
+    c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=200,
+                                   source_component=190, dialect="all")
+    c.mav.heartbeat_send(6, 8, 0, 0, 0)
+    return c
+
+
+def _recv(c, mtype, cond=lambda m: True, timeout=20.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        m = c.recv_match(type=mtype, blocking=True, timeout=0.5)
+        if m is not None and m.get_srcSystem() == 1 and cond(m):
+            return m
+        if m is None:
+            c.mav.heartbeat_send(6, 8, 0, 0, 0)
+    return None
+
+
+def test_mavproxy_fetch_set_guided_arm_takeoff(tmp_path):
+    port = free_udp_port()
+    mp = MavProxy(f"udpin:127.0.0.1:{port}", tmp_path)
+    rp = RunProcess("--link", f"udpout:127.0.0.1:{port}", "--link", "udpin:127.0.0.1:0")
+    try:
+        assert mp.expect("online system 1"), "\n".join(mp.lines) + rp.stderr
+        obs = _observer(rp.port(1))
+        assert _recv(obs, "HEARTBEAT") is not None
+        mp.send("param fetch")
+        line = mp.expect("Received")
+        assert line is not None and "parameters" in line, "\n".join(mp.lines)
+        mp.send("param set WP_SPD 6.5")
+        obs.mav.param_request_read_send(1, 1, b"WP_SPD", -1)
+        deadline = time.monotonic() + 10
+        pv = None
+        while time.monotonic() < deadline:
+            pv = _recv(obs, "PARAM_VALUE", lambda m: m.param_id == "WP_SPD", 1.0)
+            if pv is not None and abs(pv.param_value - 6.5) < 1e-6:
+                break
+            obs.mav.param_request_read_send(1, 1, b"WP_SPD", -1)
+        assert pv is not None and pv.param_value == pytest.approx(6.5)
+        mp.send("mode GUIDED")
+        assert _recv(obs, "HEARTBEAT", lambda m: m.custom_mode == 4) is not None
+        assert mp.expect("GUIDED>") is not None
+        mp.send("arm throttle")
+        armed = _recv(obs, "HEARTBEAT",
+                      lambda m: m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        assert armed is not None, "\n".join(mp.lines)
+        mp.send("takeoff 5")
+        up = _recv(obs, "GLOBAL_POSITION_INT", lambda m: m.relative_alt > 4700, 30)
+        assert up is not None, "\n".join(mp.lines)
+        hb = _recv(obs, "HEARTBEAT")
+        assert hb.custom_mode == 4 and hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        assert any("NAV_TAKEOFF: ACCEPTED" in l for l in mp.lines)
+    finally:
+        mp.close()
+        rp.stop()
+    assert "Traceback" not in rp.stderr
