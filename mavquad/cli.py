@@ -55,17 +55,37 @@ def main() -> None:
 @click.option("--seed", type=int, default=0, show_default=True)
 @click.option("--log", "log_path", type=click.Path(dir_okay=False, writable=True), default=None,
               help="write the 100 Hz flight log here (CSV)")
-def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path):
+@click.option("--wind", "wind_text", default="0,0,0", show_default=True, metavar="N,E,D",
+              help="constant wind [m/s, NED]; acts through --drag")
+@click.option("--drag", "drag_text", default="0,0,0", show_default=True, metavar="KX,KY,KZ",
+              help="drag K_D of eq. 13 [N s/m] (0 = the paper's simplified case)")
+@click.option("--turbulence", type=click.FloatRange(min=0.0, max=20.0), default=0.0, show_default=True,
+              help="turbulence standard deviation [m/s], seeded by --seed")
+def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, wind_text,
+        drag_text, turbulence):
     """Fly a setpoint step headless and print per-axis step-response figures."""
     to = _floats(to_text, (3, 4), "--to")
     start = _floats(from_text, (3,), "--from")
     speed = _speed(speed_text)
     if to[2] > 0 or start[2] > 0:
         raise click.BadParameter("down must be <= 0: the ground is at down = 0")
+    wind = _floats(wind_text, (3,), "--wind")
+    drag = _floats(drag_text, (3,), "--drag")
+    if min(drag) < 0:
+        raise click.BadParameter("--drag must be >= 0")
+    from dataclasses import replace
+
+    from firmware_sim import frames
+    from firmware_sim.airframe import TABLE_3_1
+
+    from .plant import PlantConfig
     from .sim import format_summary, run_step
     yaw = math.radians(to[3]) if len(to) == 4 else 0.0
+    airframe = replace(TABLE_3_1, kd_x_n_s_m=drag[0], kd_y_n_s_m=drag[1], kd_z_n_s_m=drag[2])
+    config = PlantConfig(model=model, wind_xyz_m_s=frames.paper_from_ned(*wind),
+                         turbulence_sigma_m_s=turbulence)
     result = run_step(tuple(to[:3]), yaw, from_ned=tuple(start), duration_s=duration, gains=gains,
-                      model=model, speed=speed, seed=seed)
+                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config)
     if log_path:
         with open(log_path, "w", newline="") as f:
             result.log.write_csv(f)

@@ -102,3 +102,20 @@ def test_bad_configuration_refused():
         PlantConfig(wind_xyz_m_s=(math.nan, 0.0, 0.0))
     with pytest.raises(ValueError):
         Plant().reset((0.0,) * 11)
+
+
+def test_sim_parameters_drive_the_plant():
+    from firmware_sim.params import ParamError, ParamStore
+    from mavquad.sim_params import SIM_PARAMS, bind_plant
+    params = ParamStore(SIM_PARAMS)
+    p = Plant()
+    bind_plant(params, p)
+    params.update({"SIM_DRAG_X": 0.3, "SIM_DRAG_Y": 0.3, "SIM_WIND_E": 5.0})
+    p.reset(hover_state())
+    for _ in range(1000):
+        p.step(HOVER, 0.001)
+    assert p.state[4] < -0.5            # pushed east: -y in the paper frame
+    with pytest.raises(ParamError):
+        params.set("SIM_WIND_N", math.nan)
+    params.set("SIM_MODEL", 1)
+    assert p.config.model == "simplified"

@@ -50,3 +50,19 @@ def test_paper_gain_set_from_the_cli():
     r = CliRunner().invoke(main, ["sim", "--to", "1,1,-11,30", "--duration", "2", "--gains", "paper-3.3",
                                   "--model", "simplified"])
     assert r.exit_code == 0 and "paper-3.3" in r.output
+
+
+def test_wind_through_drag_and_seeded_turbulence(tmp_path):
+    runner = CliRunner()
+    base = ["sim", "--to", "0,0,-10", "--duration", "3", "--drag", "0.3,0.3,0.3"]
+    r = runner.invoke(main, base + ["--wind", "0,8,0", "--log", str(tmp_path / "w.csv")])
+    assert r.exit_code == 0, r.output
+    cols = read_csv(str(tmp_path / "w.csv"))
+    assert max(cols["east_m"]) > 0.005             # the gust pushed it east before the loop caught it
+    logs = []
+    for seed in ("1", "1", "2"):
+        path = tmp_path / f"t{len(logs)}.csv"
+        r = runner.invoke(main, base + ["--turbulence", "2", "--seed", seed, "--log", str(path)])
+        assert r.exit_code == 0
+        logs.append(path.read_text())
+    assert logs[0] == logs[1] != logs[2]
