@@ -1,7 +1,8 @@
 """The commander: arming, modes, failsafes, home and the battery estimate; the firmware's
 setpoint source.  It implements CommanderAPI (commander_api.py) for the MAVLink layer, which
 speaks NED/FRD; everything is converted to the paper frame here, through frames.py, and
-the mode logic (flight_modes.py) works in the paper frame.
+the mode logic (flight_modes.py, guided.py) works in the paper frame; the telemetry
+snapshot is built in commander_status.py.
 
 Wiring:  fw = Firmware(params);  cmd = Commander(params, lat, lon, alt, firmware=fw)
 (which sets fw.setpoint_source = cmd).  Firmware.update() calls cmd.update(sample, t_us)
@@ -18,39 +19,22 @@ from . import frames
 from .airframe import GRAVITY_M_S2
 from .commander_api import MODES, VehicleStatus
 from .commander_params import COMMANDER_PARAMS
+from .commander_status import vehicle_status
 from .flight_modes import FlightModes
+from .guided import GuidedMode, GuidedTarget
 from .land_detector import LandDetector
 from .params import ParamStore
 from .trajectory import Trajectory, YawSlew
-from .types import NAN, AttitudeSetpoint, PositionSetpoint, SensorSample
+from .types import AttitudeSetpoint, PositionSetpoint, SensorSample
 
 # MAVLink severities, for pop_messages()
 SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
 NOT_ARMABLE = ("RTL", "LAND", "AUTO")
 MAX_TAKEOFF_ALT_M = 1000.0
 MAX_MESSAGES = 32
-_NAN3 = (NAN, NAN, NAN)
 
 
-class GuidedTarget:
-    """The last GUIDED target [paper frame]. kind: hold | pos | vel | acc | att."""
-
-    def __init__(self) -> None:
-        self.clear_to_hold()
-        self.t_us = -(1 << 62)
-
-    def clear_to_hold(self) -> None:
-        self.kind = "hold"
-        self.pos = self.vel = self.acc = None
-        self.psi = self.psi_rate = None
-        self.att = (0.0, 0.0)
-        self.thrust_n = 0.0
-
-    def set_position(self, pos, vel, t_us: int, acc=None) -> None:
-        self.kind, self.pos, self.vel, self.acc, self.t_us = "pos", pos, vel, acc, t_us
-
-
-class Commander(FlightModes):
+class Commander(GuidedMode, FlightModes):
     def __init__(self, params: ParamStore, home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
                  firmware=None, on_reboot: Callable[[], None] | None = None,
                  initial_mode: str = "STABILIZE"):
@@ -401,123 +385,6 @@ class Commander(FlightModes):
     def return_to_launch(self) -> str | None:
         return self.set_mode("RTL")
 
-    # --- GUIDED targets (NED in, paper frame inside) ----------------------------------
-    def _guided_call(self, apply: Callable[[], None]) -> None:
-        """Apply now in GUIDED; otherwise keep it for a switch to GUIDED within 1 s (MAVSDK
-        sends the first offboard setpoint before the mode command)."""
-        if self.mode == "GUIDED":
-            apply()
-        else:
-            self._pending_guided = (self._t_us, apply)
-
-    def _too_far(self, pos_paper) -> str | None:
-        lim = self.params["HOME_MAX_DIST"]
-        if math.hypot(pos_paper[0], pos_paper[1]) > lim or abs(pos_paper[2]) > lim:
-            return f"target farther than HOME_MAX_DIST ({lim:g} m)"
-        return None
-
-    def reposition(self, pos_ned_m, yaw_rad) -> str | None:
-        if not self.armed:
-            return "not armed"
-        if not self.flying:
-            return "not flying: take off first"
-        cur = self._current_target_paper()
-        want = frames.paper_from_ned(*pos_ned_m)
-        pos = tuple(w if math.isfinite(w) else c for w, c in zip(want, cur))
-        reason = self._too_far(pos)
-        if reason:
-            return reason
-        if self.mode != "GUIDED":
-            self._enter_mode("GUIDED")
-        g = self.guided
-        g.set_position(pos, None, self._t_us)
-        if yaw_rad is not None and math.isfinite(yaw_rad):
-            g.psi, g.psi_rate = frames.paper_yaw_from_ned(yaw_rad), None
-        self.takeoff_z = None
-        return None
-
-    def _current_target_paper(self) -> tuple[float, float, float]:
-        g = self.guided
-        if self.mode == "GUIDED" and g.kind == "pos":
-            return g.pos
-        return tuple(self.traj.pos)
-
-    def set_speed(self, horizontal_m_s, vertical_m_s) -> str | None:
-        for v, top, what in ((horizontal_m_s, 30.0, "horizontal"), (vertical_m_s, 10.0, "vertical")):
-            if v is not None and math.isfinite(v) and v > top:
-                return f"{what} speed {v:g} m/s above {top:g}"
-        if horizontal_m_s is not None and math.isfinite(horizontal_m_s) and horizontal_m_s > 0:
-            self._speed_h = float(horizontal_m_s)
-        if vertical_m_s is not None and math.isfinite(vertical_m_s) and vertical_m_s > 0:
-            self._speed_v = float(vertical_m_s)
-        return None
-
-    def set_position_target(self, pos_ned_m, vel_ned_m_s, acc_ned_m_s2, yaw_rad, yaw_rate_rad_s) -> str | None:
-        if pos_ned_m is None and vel_ned_m_s is None and acc_ned_m_s2 is None \
-                and yaw_rad is None and yaw_rate_rad_s is None:
-            return "empty setpoint"
-        pos = frames.paper_from_ned(*pos_ned_m) if pos_ned_m is not None else None
-        vel = frames.paper_from_ned(*vel_ned_m_s) if vel_ned_m_s is not None else None
-        acc = frames.paper_from_ned(*acc_ned_m_s2) if acc_ned_m_s2 is not None else None
-        for v in (pos, vel, acc):
-            if v is not None and not all(math.isfinite(c) for c in v):
-                return "setpoint not finite"
-        if pos is not None:
-            reason = self._too_far(pos)
-            if reason:
-                return reason
-        psi = frames.paper_yaw_from_ned(yaw_rad) if yaw_rad is not None else None
-        psi_rate = (frames.paper_rates_from_frd(0.0, 0.0, yaw_rate_rad_s)[2]
-                    if yaw_rate_rad_s is not None else None)
-
-        def apply() -> None:
-            g, t = self.guided, self._t_us
-            if pos is not None:
-                g.set_position(pos, vel, t, acc)
-            elif vel is not None:
-                g.kind, g.vel, g.acc, g.t_us = "vel", vel, None, t
-            elif acc is not None:
-                if g.kind not in ("vel", "acc"):
-                    g.vel = tuple(self.traj.vel)
-                g.kind, g.acc, g.t_us = "acc", acc, t
-            else:
-                g.t_us = t
-                if g.kind == "hold":                    # yaw only: hold here, turn
-                    g.set_position(self._current_target_paper(), None, t)
-            if psi is not None:
-                g.psi, g.psi_rate = psi, None
-            elif psi_rate is not None:
-                g.psi, g.psi_rate = None, psi_rate
-            if pos is not None or vel is not None or acc is not None:
-                self.takeoff_z = None           # a target replaces a take-off in progress
-
-        self._guided_call(apply)
-        return None
-
-    def set_attitude_target(self, roll_rad, pitch_rad, yaw_rad, yaw_rate_rad_s, thrust_fraction) -> str | None:
-        vals = [roll_rad, pitch_rad, thrust_fraction] + [v for v in (yaw_rad, yaw_rate_rad_s) if v is not None]
-        if not all(math.isfinite(v) for v in vals):
-            return "attitude target not finite"
-        tilt_max = math.radians(self.params["ANGLE_MAX_DEG"]) if "ANGLE_MAX_DEG" in self.params else 0.6
-        if abs(roll_rad) > tilt_max or abs(pitch_rad) > tilt_max:
-            return f"attitude target beyond {math.degrees(tilt_max):.0f} deg"
-        if not 0.0 <= thrust_fraction <= 1.0:
-            return "thrust must be in [0, 1]"
-        phi, theta, _ = frames.paper_euler_from_ned(roll_rad, pitch_rad, 0.0)
-        psi = frames.paper_yaw_from_ned(yaw_rad) if yaw_rad is not None else None
-        psi_rate = (frames.paper_rates_from_frd(0.0, 0.0, yaw_rate_rad_s)[2]
-                    if yaw_rate_rad_s is not None else 0.0)
-        thrust = thrust_fraction * self._max_n()
-
-        def apply() -> None:
-            g = self.guided
-            g.kind, g.att, g.thrust_n, g.t_us = "att", (phi, theta), thrust, self._t_us
-            g.psi, g.psi_rate = psi, (None if psi is not None else psi_rate)
-            self.takeoff_z = None
-
-        self._guided_call(apply)
-        return None
-
     def manual_control(self, x: float, y: float, z: float, r: float) -> None:
         vals = (x, y, z, r)
         if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in vals):
@@ -564,55 +431,7 @@ class Commander(FlightModes):
 
     # --- telemetry --------------------------------------------------------------------
     def status(self) -> VehicleStatus:
-        s = self._sample
-        fw = self.firmware
-        if s is not None:
-            e = s.estimate
-            pos = frames.ned_from_paper(e.x_m, e.y_m, e.z_m)
-            vel = frames.ned_from_paper(e.vx_m_s, e.vy_m_s, e.vz_m_s)
-            rpy = frames.ned_euler_from_paper(e.phi_rad, e.theta_rad, e.psi_rad)
-            rates = frames.frd_rates_from_paper(e.wx_rad_s, e.wy_rad_s, e.wz_rad_s)
-            bv, ba = s.battery_v, s.battery_a
-        else:
-            pos = vel = rates = (0.0, 0.0, 0.0)
-            rpy = (0.0, 0.0, 0.0)
-            bv = ba = NAN
-        acc = frames.ned_from_paper(*self._acc)
-        cascade = getattr(fw, "cascade", None)
-        w_sq_max = getattr(cascade, "w_sq_max", 0.0) or 0.0
-        cmd = getattr(fw, "motor_command", None) if self.armed else None
-        motors = tuple(math.sqrt(max(0.0, q)) for q in cmd) if cmd is not None else (0.0,) * 4
-        thrust_frac = (sum(cmd) / (4.0 * w_sq_max)) if (cmd is not None and w_sq_max > 0) else 0.0
-        psp = getattr(fw, "position_setpoint", None) if self.armed else None
-        asp = getattr(fw, "attitude_setpoint", None) if self.armed else None
-        if psp is not None:
-            pos_sp = frames.ned_from_paper(psp.x_m, psp.y_m, psp.z_m)
-            vel_sp = frames.ned_from_paper(psp.vx_m_s, psp.vy_m_s, psp.vz_m_s)
-            yaw_sp = frames.ned_yaw_from_paper(psp.psi_rad)
-        else:
-            pos_sp = vel_sp = _NAN3
-            yaw_sp = frames.ned_yaw_from_paper(asp.psi_rad) if asp is not None else NAN
-        if asp is not None:
-            att_sp = frames.ned_euler_from_paper(asp.phi_rad, asp.theta_rad, asp.psi_rad)
-            thr_sp = asp.thrust_n / self._max_n()
-        else:
-            att_sp, thr_sp = _NAN3, 0.0
-        in_landing = self.armed and self.flying and (
-            self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land"))
-        return VehicleStatus(
-            t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land_detector.landed,
-            in_takeoff=self.armed and self.takeoff_z is not None, in_landing=in_landing,
-            pos_ned_m=pos, vel_ned_m_s=vel, acc_ned_m_s2=acc,
-            roll_rad=rpy[0], pitch_rad=rpy[1], yaw_rad=rpy[2], rate_frd_rad_s=rates,
-            motor_w_rad_s=motors, motor_max_rad_s=math.sqrt(w_sq_max),
-            thrust_fraction=min(1.0, max(0.0, thrust_frac)),
-            pos_sp_ned_m=pos_sp, vel_sp_ned_m_s=vel_sp, yaw_sp_rad=yaw_sp,
-            att_sp_rpy_rad=att_sp, thrust_sp_fraction=min(1.0, max(0.0, thr_sp)),
-            home_lat_deg=self.home[0], home_lon_deg=self.home[1], home_alt_m=self.home[2],
-            battery_v=bv, battery_a=ba, battery_remaining_pct=self._remaining_pct(),
-            battery_consumed_mah=self._consumed_mah,
-            origin_lat_deg=self.origin[0], origin_lon_deg=self.origin[1], origin_alt_m=self.origin[2],
-            home_ned_m=frames.ned_from_paper(*self.home_pos))
+        return vehicle_status(self)
 
 
 _RUNNERS = {"STABILIZE": "_run_stabilize", "ALT_HOLD": "_run_alt_hold", "LOITER": "_run_loiter",
