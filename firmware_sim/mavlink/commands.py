@@ -65,6 +65,11 @@ def cmd_from_message(msg) -> Cmd:
                msg.frame, 0)
 
 
+def _same_params(a: Cmd, b: Cmd) -> bool:
+    """Equal parameters, NaN equal to NaN (MAVSDK fills unused ones with NaN)."""
+    return all(x == y or (x != x and y != y) for x, y in zip(a[1:8], b[1:8]))
+
+
 def _given(v: float) -> bool:
     """A latitude/longitude/altitude-like parameter that was set (not NaN, not 0)."""
     return math.isfinite(v) and v != 0.0
@@ -116,7 +121,7 @@ class Commands:
         key = (sender.peer, sender.sysid, sender.compid, cmd.command)
         prev = self._recent.get(key)
         if (prev is not None and cmd.frame is None and cmd.confirmation > prev[1].confirmation
-                and cmd[1:8] == prev[1][1:8] and 0 <= now_us - prev[0] < RETRANSMIT_WINDOW_US):
+                and _same_params(cmd, prev[1]) and 0 <= now_us - prev[0] < RETRANSMIT_WINDOW_US):
             self._recent[key] = (prev[0], cmd, prev[2])
             self._ack(cmd.command, prev[2].result, sender)     # same answer, not re-executed
             return

@@ -57,7 +57,7 @@ def _group(mask: int, bits: int, values, limit: float, what: str):
     if ignored == bits:
         return None
     if ignored:
-        raise Refused(f"{what}: x, y and z must be set together")
+        raise Refused(f"{what} needs x, y, z together")
     vec = tuple(float(v) for v in values)
     if not all(math.isfinite(v) for v in vec):
         raise Refused(f"{what} not finite")
@@ -123,7 +123,7 @@ def resolve_global_int(msg, status):
     pos = None
     if (mask & POS_BITS) != POS_BITS:
         if mask & POS_BITS:
-            raise Refused("position: lat, lon and alt must be set together")
+            raise Refused("position needs lat, lon, alt together")
         lat, lon, alt = msg.lat_int * 1e-7, msg.lon_int * 1e-7, float(msg.alt)
         if not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt)):
             raise Refused("position not finite or out of range")
@@ -152,7 +152,7 @@ def resolve_attitude(msg):
     """SET_ATTITUDE_TARGET -> (roll, pitch, yaw | None, yaw_rate | None, thrust)."""
     mask = msg.type_mask
     if mask & mavlink.ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE:
-        raise Refused("body-rate-only attitude targets not supported")
+        raise Refused("body-rate-only targets not supported")
     if mask & mavlink.ATTITUDE_TARGET_TYPEMASK_THROTTLE_IGNORE:
         raise Refused("attitude target needs a thrust")
     if mask & THRUST_BODY_SET:
@@ -160,7 +160,7 @@ def resolve_attitude(msg):
     q = [float(v) for v in msg.q]
     norm = math.sqrt(sum(v * v for v in q)) if all(math.isfinite(v) for v in q) else math.nan
     if not (abs(norm - 1.0) <= 0.1):
-        raise Refused("attitude quaternion not a unit quaternion")
+        raise Refused("quaternion not of unit norm")
     roll, pitch, yaw = frames.ned_euler_from_quaternion(*q)
     thrust = float(msg.thrust)
     if not (0.0 <= thrust <= 1.0):
@@ -186,7 +186,7 @@ class Setpoints:
         self._rc = [1500, 1500, 1500, 1500]
 
     def _refuse(self, reason: str, now_us: int) -> None:
-        self._outbox.statustext(f"setpoint refused: {reason}", SEVERITY_WARNING,
+        self._outbox.statustext(f"setpoint: {reason}", SEVERITY_WARNING,
                                 now_us=now_us, quiet_us=REPEAT_QUIET_US)
 
     def position_target(self, msg, now_us: int) -> None:
