@@ -64,8 +64,8 @@ class Session:
         self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
                                    on_reboot=self._land_at_home)
         self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
-                                        save_params=self._save_params,
-                                        load_params=self._load_params)
+                                        save_params=self._save_params if params_path else None,
+                                        load_params=self._load_params if params_path else None)
         self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log)

@@ -336,3 +336,55 @@ def test_signing_setup_then_unsigned_input_is_refused(vehicle):
     c.target_system = 1
     ack = command(c, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
     assert ack is not None and ack.get_signed()
+
+
+def test_home_option_places_the_vehicle(vehicle):
+    rp = vehicle("--home", "-35.363261,149.165230,584")
+    c = connect_udp(rp.port(0))
+    assert wait_vehicle_heartbeat(c) is not None
+    gp = recv(c, "GLOBAL_POSITION_INT")
+    assert gp is not None
+    assert gp.lat == pytest.approx(-353632610, abs=2) and gp.lon == pytest.approx(1491652300, abs=2)
+    assert gp.alt == pytest.approx(584000, abs=200) and abs(gp.relative_alt) < 200
+    c.target_system = 1
+    assert command(c, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+    home = recv(c, "HOME_POSITION")
+    assert home is not None and home.latitude == pytest.approx(-353632610, abs=2)
+
+
+def test_preflight_storage_saves_the_params_file(vehicle, tmp_path):
+    path = tmp_path / "p.parm"
+    rp = vehicle("--params", str(path))
+    c = connect_udp(rp.port(0))
+    assert wait_vehicle_heartbeat(c) is not None
+    c.target_system = 1
+    c.mav.param_set_send(1, 1, b"WP_SPD", 3.5, mavlink.MAV_PARAM_TYPE_REAL32)
+    assert recv(c, "PARAM_VALUE", cond=lambda m: m.param_id == "WP_SPD")
+    ack = command(c, mavlink.MAV_CMD_PREFLIGHT_STORAGE, 1)
+    assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    from pymavlink import mavparm
+    d = mavparm.MAVParmDict()
+    d.load(str(path))
+    assert d["WP_SPD"] == 3.5          # on disk at once, before any shutdown
+
+
+def test_preflight_storage_without_a_file_is_refused_with_a_reason(vehicle):
+    rp = vehicle()
+    c = connect_udp(rp.port(0))
+    assert wait_vehicle_heartbeat(c) is not None
+    c.target_system = 1
+    ack = command(c, mavlink.MAV_CMD_PREFLIGHT_STORAGE, 1)
+    assert ack is not None and ack.result != mavlink.MAV_RESULT_ACCEPTED
+    assert recv(c, "STATUSTEXT", cond=lambda m: "parameter" in m.text) is not None
+
+
+def test_reboot_on_the_ground_keeps_serving(vehicle):
+    rp = vehicle("--speed", "4")
+    c = connect_udp(rp.port(0))
+    assert wait_vehicle_heartbeat(c) is not None
+    c.target_system = 1
+    ack = command(c, mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, 1)
+    assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert recv(c, "HEARTBEAT", cond=lambda m: m.get_srcSystem() == 1) is not None
+    gp = recv(c, "GLOBAL_POSITION_INT")
+    assert gp is not None and abs(gp.relative_alt) < 200 and rp.alive()

@@ -356,3 +356,21 @@ def test_signing_refuses_replayed_and_stale_timestamps():
     pkt = bytes(_heartbeat().pack(gcs))
     assert len(vehicle.decode(pkt)[0]) == 1
     assert vehicle.decode(pkt)[0] == []            # replay
+
+
+def test_serial_device_going_away_quiets_the_link():
+    master, slave = os.openpty()
+    link = open_link(f"{os.ttyname(slave)},57600")
+    os.close(slave)
+    os.close(master)                       # the other end goes away (EIO on the slave)
+    try:
+        deadline = time.monotonic() + 1
+        while not link.dead and time.monotonic() < deadline:
+            link.send(_heartbeat())
+            link.flush()
+            for fd in select.select(link.fds(), [], [], 0.05)[0]:
+                link.read(fd)
+        assert link.dead and link.fds() == [] and link.peers() == []
+        link.send(_heartbeat())            # sending to a dead link is harmless
+    finally:
+        link.close()
