@@ -289,7 +289,7 @@ class Commander(GuidedMode, FlightModes):
         self.flying = False
         self.takeoff_z = None
         self._reset_cascade()
-        self._enter_mode(self.mode, force=True)
+        self._enter_mode(self.mode, force=True, keep_guided=True)
         self.message(SEV_INFO, "Armed" + (" (forced)" if force else ""))
         return None
 
@@ -323,7 +323,9 @@ class Commander(GuidedMode, FlightModes):
         self._enter_mode(mode)
         return None
 
-    def _enter_mode(self, mode: str, force: bool = False) -> None:
+    def _enter_mode(self, mode: str, force: bool = False, keep_guided: bool = False) -> None:
+        """Switch and start the mode from where the vehicle is (bumpless). keep_guided: at
+        arming, keep a GUIDED target sent just before (the client streams it anyway)."""
         if mode == self.mode and not force:
             return
         self.mode = mode
@@ -340,7 +342,7 @@ class Commander(GuidedMode, FlightModes):
         est = s.estimate
         self._hold_here(est)
         here_xy = (est.x_m, est.y_m)
-        if mode == "GUIDED":
+        if mode == "GUIDED" and not keep_guided:
             self.guided.clear_to_hold()
             pend = self._pending_guided
             if pend is not None and self._t_us - pend[0] <= 1e6:

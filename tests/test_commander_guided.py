@@ -88,3 +88,11 @@ def test_stabilize_in_flight_refused_without_sticks():
     f.takeoff(3.0)
     assert "manual control" in f.c.set_mode("STABILIZE")
     assert f.c.status().mode == "GUIDED"
+
+
+def test_target_sent_before_arming_is_kept_at_arming():
+    f = Flight()
+    assert f.c.set_mode("GUIDED") is None
+    assert f.c.set_position_target((0.0, 0.0, -3.0), None, None, None, None) is None
+    assert f.c.arm() is None                      # no further setpoint after arming
+    assert f.run(10.0, until=lambda s: abs(alt(s) - 3.0) < 0.1)
