@@ -4,6 +4,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import given, settings, strategies as st
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
@@ -294,3 +295,23 @@ def test_nan_in_every_param_never_raises():
         out = rig.cmd(command, *([1e30] * 7))
         assert len(acks(out)) == 1, command
     assert rig.ep.handler_errors == 0
+
+
+KNOWN = (400, 22, 21, 20, 300, 176, 262, 192, 178, 179, 512, 511, 510, 520, 410, 245, 246)
+wild = st.floats(allow_nan=True, allow_infinity=True, width=32) | st.sampled_from(
+    [0.0, 1.0, -1.0, 2.0, 3.0, 4.0, 21196.0, 2989.0, 148.0, 242.0, 245.0, 435.0])
+
+
+@settings(max_examples=400, deadline=None)
+@given(command=st.sampled_from(KNOWN), params=st.lists(wild, min_size=7, max_size=7),
+       use_int=st.booleans(), frame=st.sampled_from([0, 1, 2, 3, 5, 6, 11]),
+       xy=st.tuples(st.integers(-2**31, 2**31 - 1), st.integers(-2**31, 2**31 - 1)))
+def test_fuzz_known_commands_one_ack_no_fault(command, params, use_int, frame, xy):
+    rig = Rig()
+    rig.commander.armed = True
+    if use_int:
+        out = cmd_int(rig, command, frame, p=params[:4], x=xy[0], y=xy[1], z=params[6])
+    else:
+        out = rig.cmd(command, *params)
+    assert len(acks(out)) == 1
+    assert rig.ep.handler_errors == 0, repr(rig.ep.last_handler_error)

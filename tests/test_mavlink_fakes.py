@@ -88,6 +88,7 @@ class FakeCommander:
         return r
 
     def takeoff(self, alt_m):
+        assert alt_m is None or (math.isfinite(alt_m) and alt_m > 0)
         return self._call("takeoff", alt_m)
 
     def land(self):
@@ -103,12 +104,17 @@ class FakeCommander:
         return r
 
     def reposition(self, pos_ned_m, yaw_rad):
+        assert len(pos_ned_m) == 3 and not any(math.isinf(c) for c in pos_ned_m)   # NaN = keep
+        assert yaw_rad is None or math.isfinite(yaw_rad)
         return self._call("reposition", pos_ned_m, yaw_rad)
 
     def set_speed(self, horizontal_m_s, vertical_m_s):
+        for v in (horizontal_m_s, vertical_m_s):
+            assert v is None or (math.isfinite(v) and v >= 0)
         return self._call("set_speed", horizontal_m_s, vertical_m_s)
 
     def set_home(self, lat_deg, lon_deg, alt_m):
+        assert all(math.isfinite(v) for v in (lat_deg, lon_deg, alt_m))
         return self._call("set_home", lat_deg, lon_deg, alt_m)
 
     def set_position_target(self, pos_ned_m, vel_ned_m_s, acc_ned_m_s2, yaw_rad, yaw_rate_rad_s):
@@ -120,10 +126,13 @@ class FakeCommander:
                           yaw_rate_rad_s)
 
     def set_attitude_target(self, roll_rad, pitch_rad, yaw_rad, yaw_rate_rad_s, thrust_fraction):
+        assert all(math.isfinite(v) for v in (roll_rad, pitch_rad, thrust_fraction))
+        assert all(v is None or math.isfinite(v) for v in (yaw_rad, yaw_rate_rad_s))
         return self._call("set_attitude_target", roll_rad, pitch_rad, yaw_rad, yaw_rate_rad_s,
                           thrust_fraction)
 
     def manual_control(self, x, y, z, r):
+        assert all(math.isfinite(v) for v in (x, y, z, r)) and 0 <= z <= 1
         self.calls.append(("manual_control", x, y, z, r))
 
     def reboot(self):

@@ -267,3 +267,18 @@ def test_poll_is_cheap_when_idle():
     for t in range(1, 20):                                   # 19 polls 0.1 ms apart
         rig.ep.poll(rig.t_us + t * 100)
     assert rig.commander.status_calls - before <= 2
+
+
+def test_diverged_or_nan_state_still_packs():
+    """A blown-up estimate (beyond float32, or NaN) must not make a message unpackable."""
+    for bad in (1e39, -1e300, math.nan, math.inf):
+        rig = Rig()
+        c = rig.commander
+        c.pos, c.vel, c.rpy = (bad, 0.0, bad), (bad, bad, 0.0), (bad, 0.0, bad)
+        c.motors, c.pos_sp, c.att_sp = (bad,) * 4, (bad, 0.0, 0.0), (0.1, bad, 0.0)
+        out = rig.run(2.0)             # Client.wire packs every message; struct errors would raise
+        # what cannot be built from an infinite angle is skipped; the link goes on
+        assert of_type(out, "GLOBAL_POSITION_INT") and of_type(out, "SYS_STATUS")
+        assert len(of_type(out, "HEARTBEAT")) >= 2
+        for msg_id in (148, 242, 245, 36, 105, 83, 85):
+            rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, msg_id)

@@ -271,7 +271,7 @@ class Commands:
         return OK if reason is None else Outcome(DENIED, reason)
 
     def _get_message_interval(self, c: Cmd) -> Outcome:
-        if not math.isfinite(c.p1):
+        if not (math.isfinite(c.p1) and 0 <= c.p1 <= 0xFFFF):   # MESSAGE_INTERVAL's id is uint16
             return Outcome(DENIED, "message interval: bad message id")
         interval = self._ep.streams.interval_us(int(c.p1))
         value = 0 if interval is None else (interval if interval > 0 else -1)

@@ -82,6 +82,7 @@ class MavlinkEndpoint:
         # diagnostics for tests and logs: messages ignored as not for us, handler faults
         self.ignored_not_for_us = 0
         self.handler_errors = 0
+        self.build_errors = 0
         self.last_handler_error: BaseException | None = None
         self._dispatch = {
             "COMMAND_LONG": self._on_command, "COMMAND_INT": self._on_command,
@@ -162,7 +163,7 @@ class MavlinkEndpoint:
         status = None
         out = self.outbox.take()
         if now_us >= self._next_state_check_us:
-            status = self.commander.status()
+            status = self._status()
             self._next_state_check_us = now_us + STATE_CHECK_US
             for severity, text in self._pop_messages():
                 self.outbox.statustext(text, severity, now_us=now_us)
@@ -175,7 +176,7 @@ class MavlinkEndpoint:
         due = self.streams.due(now_us)
         if due:
             if status is None:
-                status = self.commander.status()
+                status = self._status()
             for msg_id in due:
                 msg = self._build(msg_id, status)
                 if msg is not None:
@@ -212,7 +213,7 @@ class MavlinkEndpoint:
             return self.identity.available_modes(index) or None
         if msg_id not in self._builders:
             return None
-        msg = self._build(msg_id, self.commander.status())
+        msg = self._build(msg_id, self._status())
         return None if msg is None else [msg]
 
     def rebooted(self) -> None:
@@ -221,8 +222,18 @@ class MavlinkEndpoint:
         self._next_state_check_us = 0
 
     # --- builders ------------------------------------------------------------------
+    def _status(self):
+        return telemetry.sanitized(self.commander.status())
+
     def _build(self, msg_id: int, status):
-        return self._builders[msg_id](status)
+        """The message, or None (nothing to say, or a snapshot it cannot be built from,
+        e.g. an infinite angle from a diverged estimate: telemetry never stops the loop)."""
+        try:
+            return self._builders[msg_id](status)
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            self.build_errors += 1
+            self.last_handler_error = exc
+            return None
 
     def _prearm_ok(self) -> bool:
         """SYS_STATUS's PREARM_CHECK health: the commander's prearm_reason() (optional)."""

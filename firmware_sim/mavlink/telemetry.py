@@ -37,6 +37,26 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
 PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 
 
+FLOAT32_MAX = 3.4028234663852886e38
+
+
+def _too_big(v) -> bool:
+    return isinstance(v, float) and abs(v) > FLOAT32_MAX and v != math.inf and v != -math.inf
+
+
+def _f32(v):
+    return math.copysign(math.inf, v) if _too_big(v) else v
+
+
+def sanitized(s: VehicleStatus) -> VehicleStatus:
+    """The snapshot with every float representable in float32: finite values beyond its
+    range become inf (packing a too-large finite float raises, and a diverged estimate
+    must not stop the link). Returns `s` itself in the usual case."""
+    if not any(_too_big(v) or (isinstance(v, tuple) and any(_too_big(x) for x in v)) for v in s):
+        return s
+    return VehicleStatus(*(tuple(_f32(x) for x in v) if isinstance(v, tuple) else _f32(v) for v in s))
+
+
 def boot_ms(t_us: int) -> int:
     """time_boot_ms: vehicle time [ms], wrapped to uint32 as the field is."""
     return (t_us // 1000) & 0xFFFFFFFF
