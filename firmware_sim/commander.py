@@ -103,7 +103,6 @@ class Commander(GuidedMode, FlightModes):
         self._consumed_mah = 0.0
         self._batt_low_since = self._batt_crt_since = None
         self._batt_fs_level = 0                  # 0 none, 1 low, 2 critical (latched)
-        self._man_fs = False
         self.guided.clear_to_hold()
         self.guided.t_us = -(1 << 62)
         self.land_detector.reset(landed=True)
