@@ -15,9 +15,9 @@ PHYSICS_HZ = 400
 
 
 class Flight:
-    def __init__(self, soc: float = 1.0, **params):
+    def __init__(self, soc: float = 1.0, plant_kw=None, **params):
         self.params = cascade_params()
-        self.vehicle = build_vehicle(None, params=self.params, physics_hz=PHYSICS_HZ)
+        self.vehicle = build_vehicle(None, params=self.params, physics_hz=PHYSICS_HZ, **(plant_kw or {}))
         self.vehicle.battery = Battery(self.vehicle.plant.airframe.d_nm_s2, BatteryConfig(initial_soc=soc))
         self.vehicle.plant.reset(hover_state(z_m=0.0), on_ground=True)
         self.c = Commander(self.params, *HOME, firmware=self.vehicle.firmware)

@@ -96,3 +96,49 @@ def test_target_sent_before_arming_is_kept_at_arming():
     assert f.c.set_position_target((0.0, 0.0, -3.0), None, None, None, None) is None
     assert f.c.arm() is None                      # no further setpoint after arming
     assert f.run(10.0, until=lambda s: abs(alt(s) - 3.0) < 0.1)
+
+
+def test_takeoff_without_altitude_uses_the_parameter():
+    f = Flight(PILOT_TKO_ALT_M=3.5)
+    f.c.arm()                                        # in STABILIZE, no sticks: throttle low
+    assert f.c.takeoff(None) is None                 # PX4-style: NaN altitude, no mode command
+    assert f.c.status().mode == "GUIDED"
+    assert f.run(10.0, until=lambda s: not s.in_takeoff)
+    f.run(3.0)
+    assert alt(f.c.status()) == pytest.approx(3.5, abs=0.1)
+
+
+def test_alt_hold_and_loiter_sticks_are_body_relative_facing_west():
+    f = Flight()
+    f.takeoff(5.0)
+    f.c.set_position_target(None, None, None, math.radians(-90), None)   # face west
+    f.run(3.0)
+    f.sticks = (0.0, 0.4, 0.5, 0.0)                  # roll right: to the north when facing west
+    f.run(0.1)
+    assert f.c.set_mode("ALT_HOLD") is None
+    f.run(2.0)
+    v = f.c.status().vel_ned_m_s
+    assert v[0] > 1.0 and abs(v[1]) < 0.3
+    f.sticks = (-1.0, 0.0, 0.5, 0.0)                 # stick back: east when facing west
+    f.run(0.1)
+    assert f.c.set_mode("LOITER") is None
+    f.run(4.0)
+    v = f.c.status().vel_ned_m_s
+    assert v[1] == pytest.approx(f.params["LOIT_SPEED_MS"], abs=0.3) and abs(v[0]) < 0.3
+
+
+def test_loiter_holds_position_against_wind():
+    from firmware_sim.airframe import TABLE_3_1
+    from dataclasses import replace
+    from mavquad.plant import PlantConfig
+    drag = replace(TABLE_3_1, kd_x_n_s_m=0.3, kd_y_n_s_m=0.3, kd_z_n_s_m=0.3)
+    f = Flight(plant_kw=dict(airframe=drag, plant_config=PlantConfig(wind_xyz_m_s=(3.0, 0.0, 0.0))))
+    f.takeoff(5.0)
+    f.sticks = (0.0, 0.0, 0.5, 0.0)
+    f.run(0.1)
+    assert f.c.set_mode("LOITER") is None
+    held = f.ned()
+    f.run(10.0)
+    s = f.c.status()
+    assert abs(s.pitch_rad) > math.radians(2.0), "no wind force: the test tests nothing"
+    assert math.dist(f.ned(), held) < 0.3
