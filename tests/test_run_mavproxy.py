@@ -124,3 +124,30 @@ def test_mavproxy_fetch_set_guided_arm_takeoff(tmp_path):
         mp.close()
         rp.stop()
     assert "Traceback" not in rp.stderr
+
+
+def test_mavproxy_signing_setup_then_signed_commands_work(tmp_path):
+    """`signing setup PASSPHRASE` sends SETUP_SIGNING (key = sha256) and signs from then on:
+    the vehicle must verify MAVProxy's signatures (it refuses unsigned input after the
+    setup) for the following mode change to happen."""
+    port = free_udp_port()
+    mp = MavProxy(f"udpin:127.0.0.1:{port}", tmp_path)
+    rp = RunProcess("--link", f"udpout:127.0.0.1:{port}", "--link", "udpin:127.0.0.1:0")
+    try:
+        assert mp.expect("online system 1"), "\n".join(mp.lines) + rp.stderr
+        obs = _observer(rp.port(1))
+        assert _recv(obs, "HEARTBEAT") is not None
+        mp.send("signing setup mavquad-test")
+        assert mp.expect("Setup signing key") is not None, "\n".join(mp.lines)
+        deadline = time.monotonic() + 10
+        while "signing on" not in rp.stderr and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert "signing on" in rp.stderr
+        mp.send("mode GUIDED")
+        assert _recv(obs, "HEARTBEAT", lambda m: m.custom_mode == 4) is not None, \
+            "\n".join(mp.lines) + rp.stderr
+        mp.send("mode LOITER")
+        assert _recv(obs, "HEARTBEAT", lambda m: m.custom_mode == 5) is not None
+    finally:
+        mp.close()
+        rp.stop()
