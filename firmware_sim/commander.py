@@ -362,7 +362,7 @@ class Commander(GuidedMode, FlightModes):
                 pos.y.reset()
 
     def takeoff(self, alt_m: float | None) -> str | None:
-        if alt_m is None or not math.isfinite(alt_m) or alt_m == 0.0:
+        if alt_m is None or math.isnan(alt_m) or alt_m == 0.0:   # unused param: NaN or 0
             alt_m = self.params["PILOT_TKO_ALT_M"]
         if not 0.0 < alt_m <= MAX_TAKEOFF_ALT_M:
             return f"take-off altitude {alt_m:g} m out of range (0, {MAX_TAKEOFF_ALT_M:g}]"
