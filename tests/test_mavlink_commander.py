@@ -1,0 +1,129 @@
+"""The endpoint on the real stack (B2's Commander, the firmware, the plant), in memory on
+vehicle time: what the vehicle does, seen only through MAVLink."""
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink.dialects.v20 import all as mavlink
+
+from mavquad.session import Session
+from test_mavlink_fakes import Client, acks, of_type
+
+NAN = math.nan
+
+
+class Stack:
+    def __init__(self, profile="ardupilot"):
+        self.session = Session([], profile=profile)
+        self.ep = self.session.endpoint
+        self.vehicle = self.session.vehicle
+        self.gcs = Client(sysid=245, compid=190, peer="mavsdk")
+        self.last = {}
+
+    @property
+    def t_us(self):
+        return self.vehicle.t_us
+
+    def send(self, msg):
+        self.gcs.send(self.ep, msg, self.t_us)
+
+    def cmd(self, command, *params):
+        p = list(params) + [NAN] * (7 - len(params))
+        self.send(self.gcs.mav.command_long_encode(1, 1, command, 0, *p))
+        out = self.gcs.wire(self.ep.poll(self.t_us))
+        self._note(out)
+        a = acks(out)
+        assert len(a) == 1 and a[0].command == command
+        return a[0], out
+
+    def _note(self, out):
+        for m, _ in out:
+            self.last[m.get_type()] = m
+
+    def run(self, seconds, every_tick=None):
+        end = self.t_us + int(seconds * 1e6)
+        out = []
+        while self.t_us < end:
+            if every_tick:
+                every_tick()
+            self.vehicle.step()
+            got = self.gcs.wire(self.ep.poll(self.t_us))
+            self._note(got)
+            out += got
+        return out
+
+
+def test_arm_takeoff_offboard_land_ardupilot():
+    s = Stack()
+    s.run(1.0)
+    st = s.last["SYS_STATUS"]
+    assert st.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK   # armable
+    assert s.last["HEARTBEAT"].autopilot == mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA
+    # MAVSDK's takeoff(): GUIDED, arm, NAV_TAKEOFF with param7 = altitude
+    assert s.cmd(176, 1, 4)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    ack, out = s.cmd(400, 1)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    assert of_type(out, "HEARTBEAT")[0].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s.cmd(22, NAN, NAN, NAN, NAN, NAN, NAN, 5.0)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    s.run(10.0)
+    assert s.last["GLOBAL_POSITION_INT"].relative_alt == pytest.approx(5000, abs=300)
+    assert s.last["EXTENDED_SYS_STATE"].landed_state == mavlink.MAV_LANDED_STATE_IN_AIR
+    # offboard: position + yaw setpoints at 20 Hz, 4 m north
+    ticks = [0]
+
+    def stream():
+        ticks[0] += 1
+        if ticks[0] % 50 == 0:
+            s.send(s.gcs.mav.set_position_target_local_ned_encode(
+                0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x9F8, 4.0, 0.0, -5.0, 0, 0, 0, 0, 0, 0,
+                math.radians(90), 0))
+
+    s.run(10.0, every_tick=stream)
+    lp = s.last["LOCAL_POSITION_NED"]
+    assert lp.x == pytest.approx(4.0, abs=0.3) and lp.z == pytest.approx(-5.0, abs=0.3)
+    assert s.last["ATTITUDE"].yaw == pytest.approx(math.pi / 2, abs=0.1)
+    assert s.last["HEARTBEAT"].custom_mode == 4
+    # land: descends, touches down, disarms by itself
+    assert s.cmd(21)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    out = s.run(25.0)
+    assert s.last["EXTENDED_SYS_STATE"].landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND
+    assert not s.last["HEARTBEAT"].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert s.last["GLOBAL_POSITION_INT"].relative_alt == pytest.approx(0, abs=200)
+    texts = [m.text for m in of_type(out, "STATUSTEXT")]
+    assert any("isarm" in t for t in texts), texts        # the commander's own message relayed
+    assert s.ep.handler_errors == 0 and s.ep.build_errors == 0
+
+
+def test_px4_takeoff_with_nan_uses_mis_takeoff_alt():
+    s = Stack(profile="px4")
+    s.run(1.0)
+    s.send(s.gcs.mav.param_set_encode(1, 1, b"MIS_TAKEOFF_ALT", 3.5, mavlink.MAV_PARAM_TYPE_REAL32))
+    s.run(0.01)
+    assert s.last["PARAM_VALUE"].param_id in ("MIS_TAKEOFF_ALT", "PILOT_TKO_ALT_M")
+    assert s.cmd(400, 1)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    assert s.cmd(22)[0].result == mavlink.MAV_RESULT_ACCEPTED           # every param NaN
+    s.run(0.05)
+    assert s.last["HEARTBEAT"].custom_mode == (4 << 16 | 2 << 24)       # AUTO.TAKEOFF
+    s.run(8.0)
+    assert s.last["GLOBAL_POSITION_INT"].relative_alt == pytest.approx(3500, abs=300)
+    # MAVSDK's hold in px4: AUTO.LOITER -> BRAKE, holds position
+    assert s.cmd(176, 1, 4, 3)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    s.run(3.0)
+    assert s.last["HEARTBEAT"].custom_mode == (4 << 16 | 3 << 24)
+    assert s.last["GLOBAL_POSITION_INT"].relative_alt == pytest.approx(3500, abs=300)
+
+
+def test_refusals_carry_the_commanders_reason():
+    s = Stack()
+    s.run(0.5)
+    ack, out = s.cmd(22, 0, 0, 0, 0, 0, 0, 5.0)            # take-off while disarmed
+    assert ack.result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "armed" in of_type(out, "STATUSTEXT")[0].text
+    ack, out = s.cmd(176, 1, 3)                            # AUTO without a mission
+    assert ack.result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "mission" in of_type(out, "STATUSTEXT")[0].text.lower()
+    # a gain set in flight acts at once: the store holds it
+    s.send(s.gcs.mav.param_set_encode(1, 1, b"PSC_Z_IMAX", 3.0, mavlink.MAV_PARAM_TYPE_REAL32))
+    s.run(0.01)
+    assert s.session.params["PSC_Z_IMAX"] == 3.0
