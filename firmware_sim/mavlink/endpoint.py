@@ -73,6 +73,12 @@ class MavlinkEndpoint:
         self._pop_messages = getattr(commander, "pop_messages", None) or (lambda: ())
         self._next_state_check_us = 0
         self._shown_state: tuple | None = None
+        self._full_check = True
+        self._last_cheap = None
+        if hasattr(commander, "armed") and hasattr(commander, "mode"):
+            self._cheap_state = lambda: (commander.armed, commander.mode)
+        else:
+            self._cheap_state = None
         self._next_wake_us = 0
         # comm counters: totals, and a window per SYS_STATUS for drop_rate_comm
         self.errors_comm = 0
@@ -163,16 +169,7 @@ class MavlinkEndpoint:
         status = None
         out = self.outbox.take()
         if now_us >= self._next_state_check_us:
-            status = self._status()
-            self._next_state_check_us = now_us + STATE_CHECK_US
-            for severity, text in self._pop_messages():
-                self.outbox.statustext(text, severity, now_us=now_us)
-            shown = (status.armed, self.identity.custom_mode(status))
-            if shown != self._shown_state:
-                if self._shown_state is not None:  # an extra heartbeat right after a change
-                    out.append((self.identity.heartbeat(status), None))
-                    out.append((self.identity.current_mode(status), None))
-                self._shown_state = shown
+            status = self._check_state(now_us, out)
         due = self.streams.due(now_us)
         if due:
             if status is None:
@@ -186,6 +183,28 @@ class MavlinkEndpoint:
         self._next_wake_us = min(self.streams.next_wake_us, self._next_state_check_us,
                                  self.param_protocol.next_wake_us(now_us))
         return out
+
+    def _check_state(self, now_us: int, out: list):
+        """Relay the commander's texts; an extra HEARTBEAT (and CURRENT_MODE) right after an
+        arming or mode change.  Between commands a commander exposing `armed` and `mode`
+        attributes is checked through them, without building a whole status snapshot."""
+        self._next_state_check_us = now_us + STATE_CHECK_US
+        for severity, text in self._pop_messages():
+            self.outbox.statustext(text, severity, now_us=now_us)
+        if not self._full_check and self._cheap_state is not None:
+            cheap = self._cheap_state()
+            if cheap == self._last_cheap:
+                return None
+            self._last_cheap = cheap
+        self._full_check = False
+        status = self._status()
+        shown = (status.armed, self.identity.custom_mode(status))
+        if shown != self._shown_state:
+            if self._shown_state is not None:
+                out.append((self.identity.heartbeat(status), None))
+                out.append((self.identity.current_mode(status), None))
+            self._shown_state = shown
+        return status
 
     def count_comm_error(self, n: int = 1) -> None:
         """The transport dropped `n` packets (bad CRC, garbage, truncated, unknown id)."""
@@ -219,7 +238,11 @@ class MavlinkEndpoint:
     def rebooted(self) -> None:
         """The commander reset the vehicle: streams back to their parameter rates."""
         self.streams.reset()
+        self._force_state_check()
+
+    def _force_state_check(self) -> None:
         self._next_state_check_us = 0
+        self._full_check = True
 
     # --- builders ------------------------------------------------------------------
     def _status(self):
@@ -265,7 +288,7 @@ class MavlinkEndpoint:
     def _on_command(self, msg, sender, now_us):
         if self._for_us(msg):
             self.commands.handle(msg, sender, now_us)
-            self._next_state_check_us = 0       # show a mode/arming change at once
+            self._force_state_check()           # show a mode/arming change at once
 
     def _on_param_request_list(self, msg, sender, now_us):
         if self._for_us(msg):
@@ -314,7 +337,7 @@ class MavlinkEndpoint:
             sender.peer)
         if outcome.reason:
             self.outbox.statustext(outcome.reason, SEVERITY_WARNING, now_us=now_us)
-        self._next_state_check_us = 0
+        self._force_state_check()
 
     def _on_request_data_stream(self, msg, sender, now_us):
         if self._for_us(msg):

@@ -40,19 +40,28 @@ PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
 FLOAT32_MAX = 3.4028234663852886e38
 
 
-def _too_big(v) -> bool:
-    return isinstance(v, float) and abs(v) > FLOAT32_MAX and v != math.inf and v != -math.inf
+_NOT_FLOAT = {"t_us", "armed", "mode", "landed", "in_takeoff", "in_landing", "battery_remaining_pct"}
+_VECTORS = {"pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2", "rate_frd_rad_s", "motor_w_rad_s",
+            "pos_sp_ned_m", "vel_sp_ned_m_s", "att_sp_rpy_rad", "home_ned_m"}
+_FLOAT_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f not in _NOT_FLOAT | _VECTORS)
+_TUPLE_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f in _VECTORS)
 
 
 def _f32(v):
-    return math.copysign(math.inf, v) if _too_big(v) else v
+    if isinstance(v, float) and not abs(v) <= FLOAT32_MAX and math.isfinite(v):
+        return math.copysign(math.inf, v)
+    return v
 
 
 def sanitized(s: VehicleStatus) -> VehicleStatus:
     """The snapshot with every float representable in float32: finite values beyond its
     range become inf (packing a too-large finite float raises, and a diverged estimate
-    must not stop the link). Returns `s` itself in the usual case."""
-    if not any(_too_big(v) or (isinstance(v, tuple) and any(_too_big(x) for x in v)) for v in s):
+    must not stop the link). Returns `s` itself in the usual case, cheaply: one C-level
+    sum over the floats (NaN or inf there only sends it down the slow path)."""
+    flat = [s[i] for i in _FLOAT_FIELDS]
+    for i in _TUPLE_FIELDS:
+        flat.extend(s[i])
+    if sum(map(abs, flat)) <= FLOAT32_MAX:
         return s
     return VehicleStatus(*(tuple(_f32(x) for x in v) if isinstance(v, tuple) else _f32(v) for v in s))
 
