@@ -315,3 +315,17 @@ def test_fuzz_known_commands_one_ack_no_fault(command, params, use_int, frame, x
         out = rig.cmd(command, *params)
     assert len(acks(out)) == 1
     assert rig.ep.handler_errors == 0, repr(rig.ep.last_handler_error)
+
+
+def test_commander_fault_still_acked():
+    rig = Rig()
+
+    def broken(force=False):
+        raise RuntimeError("boom")
+
+    rig.commander.arm = broken
+    out = rig.cmd(400, 1)
+    assert one_ack(out, 400).result == mavlink.MAV_RESULT_FAILED
+    assert "RuntimeError" in of_type(out, "STATUSTEXT")[0].text
+    assert rig.ep.handler_errors == 1
+    assert of_type(rig.run(1.5), "HEARTBEAT")                 # and the endpoint goes on

@@ -129,7 +129,11 @@ class Commands:
             handler = self._handlers.get(cmd.command)
             outcome = handler(cmd) if handler else Outcome(UNSUPPORTED)
         except (ValueError, OverflowError) as exc:    # e.g. int(NaN): a bad parameter
-            outcome = Outcome(DENIED, f"command {cmd.command}: bad parameter ({exc})")
+            outcome = Outcome(DENIED, f"command {cmd.command}: bad parameter")
+        except Exception as exc:                      # noqa: BLE001 - still one ACK, never silence
+            self._ep.handler_errors += 1
+            self._ep.last_handler_error = exc
+            outcome = Outcome(FAILED, f"command {cmd.command} failed: {type(exc).__name__}")
         self._remember(key, now_us, cmd, outcome)
         self._ack(cmd.command, outcome.result, sender)
         if outcome.reason:
