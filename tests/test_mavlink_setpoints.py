@@ -113,6 +113,7 @@ def test_bad_values_never_forwarded(field, value):
     kw[field] = value if field in ("yaw", "yaw_rate") else (0.0, value, 0.0)
     out = local(rig, M.MAV_FRAME_LOCAL_NED, 0, **kw)
     assert last_target(rig) is None and of_type(out, "STATUSTEXT")
+    assert rig.ep.handler_errors == 0       # refused by the layer, not by the fake's asserts
 
 
 def test_nan_in_ignored_fields_is_fine():
@@ -168,6 +169,7 @@ def test_global_int_bad():
         out += global_int(rig, frame, 0x9F8, lat, lon, alt)
         rig.t_us += 1_100_000                       # past the repeat hold-back
     assert last_target(rig) is None and len(of_type(out, "STATUSTEXT")) == 4
+    assert rig.ep.handler_errors == 0
 
 
 def attitude(rig, q, thrust=0.5, mask=0b111, yaw_rate=0.0):
@@ -194,6 +196,7 @@ def test_attitude_target_bad(q, thrust, mask):
     rig = Rig()
     out = attitude(rig, q, thrust=thrust, mask=mask)
     assert not rig.commander.calls and of_type(out, "STATUSTEXT")
+    assert rig.ep.handler_errors == 0
 
 
 def test_manual_control():
