@@ -120,3 +120,43 @@ def test_random_messages_never_break_the_endpoint():
     rig.commander.refuse.clear()
     out = rig.run(2.0)
     assert of_type(out, "HEARTBEAT") and of_type(out, "ATTITUDE")
+
+
+def test_guided_waypoint_item_like_ardupilot():
+    """MAVProxy's `guided LAT LON ALT`: MISSION_ITEM_INT with current = 2."""
+    from firmware_sim import frames
+    from test_mavlink_fakes import HOME
+    rig = Rig()
+    lat, lon, _ = frames.global_from_ned(20.0, -10.0, 0.0, *HOME)
+    rig.send(rig.gcs.mav.mission_item_int_encode(
+        1, 1, 0, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, 16, 2, 0, 0, 0, 0, 0,
+        round(lat * 1e7), round(lon * 1e7), 12.0))
+    ack = of_type(rig.poll(), "MISSION_ACK")[0]
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED and ack.target_system == 255
+    (_, pos, yaw), = rig.commander.calls
+    assert pos == pytest.approx((20.0, -10.0, -12.0), abs=0.02) and yaw is None
+    # current = 3: altitude only
+    rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, 0, 6, 16, 3, 0, 0, 0, 0, 0, 0, 0, 30.0))
+    rig.poll()
+    pos = rig.commander.calls[-1][1]
+    assert pos[2] == pytest.approx(-30.0) and pos[0] != pos[0]
+    # refusals: by the commander, bad frame, bad command
+    rig.commander.refuse["reposition"] = "not flying: take off first"
+    rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, 0, 6, 16, 2, 0, 0, 0, 0, 0, 0, 0, 30.0))
+    out = rig.poll()
+    assert of_type(out, "MISSION_ACK")[0].type == mavlink.MAV_MISSION_DENIED
+    assert "take off" in of_type(out, "STATUSTEXT")[0].text
+    rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, 0, 1, 16, 2, 0, 0, 0, 0, 0, 0, 0, 30.0))
+    assert of_type(rig.poll(), "MISSION_ACK")[0].type == mavlink.MAV_MISSION_UNSUPPORTED_FRAME
+    rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, 0, 6, 22, 2, 0, 0, 0, 0, 0, 0, 0, 30.0))
+    assert of_type(rig.poll(), "MISSION_ACK")[0].type == mavlink.MAV_MISSION_UNSUPPORTED
+    rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, 0, 6, 16, 2, 0, 0, 0, 0, 0, 0, 0, float("nan")))
+    assert of_type(rig.poll(), "MISSION_ACK")[0].type == mavlink.MAV_MISSION_INVALID_PARAM7
+    assert rig.ep.handler_errors == 0
+
+
+def test_probe_for_optional_message_is_quiet():
+    rig = Rig()
+    out = rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, 397)          # COMPONENT_METADATA (QGC)
+    assert of_type(out, "COMMAND_ACK")[0].result == mavlink.MAV_RESULT_DENIED
+    assert of_type(out, "STATUSTEXT")[0].severity == mavlink.MAV_SEVERITY_DEBUG

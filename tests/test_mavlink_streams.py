@@ -150,6 +150,8 @@ def test_sys_status_health_bits():
         assert st.onboard_control_sensors_present & bit
         assert st.onboard_control_sensors_enabled & bit
         assert st.onboard_control_sensors_health & bit
+    fence = mavlink.MAV_SYS_STATUS_GEOFENCE          # no fence, and not breached (MAVProxy)
+    assert not st.onboard_control_sensors_present & fence and st.onboard_control_sensors_health & fence
     assert st.voltage_battery == 16200 and st.current_battery == 1250 and st.battery_remaining == 87
     rig.commander.prearm = "battery low"
     st = of_type(rig.run(1.0), "SYS_STATUS")[-1]

@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from .. import frames
 from ..params import ParamError
-from .outbox import SEVERITY_INFO, SEVERITY_WARNING, Outbox
+from .outbox import SEVERITY_DEBUG, SEVERITY_INFO, SEVERITY_WARNING, Outbox
 from .telemetry import global_position, origin_of
 
 RETRANSMIT_WINDOW_US = 3_000_000
@@ -75,10 +75,31 @@ def _given(v: float) -> bool:
     return math.isfinite(v) and v != 0.0
 
 
+def global_target(c: Cmd, status) -> tuple[float, float, float]:
+    """(n, e, d) about the origin of a command's lat/lon/alt (p5, p6, p7; the frame says
+    whether alt is AMSL or relative to home); NaN components = keep the current one."""
+    origin = origin_of(status)
+    lat, lon, alt = c.p5, c.p6, c.p7
+    here_lat, here_lon, here_alt = global_position(status)
+    horiz = _given(lat) and _given(lon)
+    if horiz and not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
+        raise ValueError("latitude/longitude out of range")
+    if math.isfinite(alt) and c.frame in GLOBAL_REL:
+        alt += status.home_alt_m
+    n, e, d = frames.ned_from_global(lat if horiz else here_lat, lon if horiz else here_lon,
+                                     alt if math.isfinite(alt) else here_alt, *origin)
+    if not horiz:
+        n = e = math.nan
+    if not math.isfinite(alt):
+        d = math.nan
+    return n, e, d
+
+
 class Outcome(NamedTuple):
     result: int
     reason: str | None = None
     follow: tuple = ()                   # messages to send after the ACK (to the sender)
+    severity: int | None = None          # of the STATUSTEXT (default: INFO if accepted, else WARNING)
 
 
 OK = Outcome(ACCEPTED)
@@ -137,7 +158,8 @@ class Commands:
         self._remember(key, now_us, cmd, outcome)
         self._ack(cmd.command, outcome.result, sender)
         if outcome.reason:
-            sev = SEVERITY_INFO if outcome.result == ACCEPTED else SEVERITY_WARNING
+            sev = outcome.severity if outcome.severity is not None else (
+                SEVERITY_INFO if outcome.result == ACCEPTED else SEVERITY_WARNING)
             self._ep.outbox.statustext(outcome.reason, sev, now_us=now_us)
         for m in outcome.follow:
             self._ep.outbox.add(m, sender.peer)
@@ -193,29 +215,11 @@ class Commands:
             return Outcome(DENIED, reason)
         return _commander(self._ep.commander.set_mode(mode))
 
-    def _global_target(self, c: Cmd, status):
-        """(n, e, d) about the origin of a command's lat/lon/alt; NaN components = unchanged."""
-        origin = origin_of(status)
-        lat, lon, alt = c.p5, c.p6, c.p7
-        here_lat, here_lon, here_alt = global_position(status)
-        horiz = _given(lat) and _given(lon)
-        if horiz and not (abs(lat) <= 90.0 and abs(lon) <= 180.0):
-            raise ValueError("latitude/longitude out of range")
-        if math.isfinite(alt) and c.frame in GLOBAL_REL:
-            alt += status.home_alt_m
-        n, e, d = frames.ned_from_global(lat if horiz else here_lat, lon if horiz else here_lon,
-                                         alt if math.isfinite(alt) else here_alt, *origin)
-        if not horiz:
-            n = e = math.nan
-        if not math.isfinite(alt):
-            d = math.nan
-        return n, e, d
-
     def _reposition(self, c: Cmd) -> Outcome:
         if c.frame is not None and c.frame not in GLOBAL_AMSL + GLOBAL_REL:
             return Outcome(DENIED, f"reposition: frame {c.frame} not supported")
         status = self._ep.commander.status()
-        pos = self._global_target(c, status)
+        pos = global_target(c, status)
         if any(math.isfinite(v) and abs(v) > 100_000.0 for v in pos):
             return Outcome(DENIED, "reposition target too far")
         yaw = math.radians(c.p4) if math.isfinite(c.p4) else None
@@ -257,7 +261,8 @@ class Commands:
     def _one_shot(self, msg_id: int, param2: float) -> Outcome:
         msgs = self._ep.one_shot(msg_id, param2)
         if msgs is None:
-            return Outcome(DENIED, f"message {msg_id} not available")
+            # ground stations probe for optional messages at connect: say so, quietly
+            return Outcome(DENIED, f"message {msg_id} not available", severity=SEVERITY_DEBUG)
         return Outcome(ACCEPTED, None, tuple(msgs))
 
     def _request_message(self, c: Cmd) -> Outcome:

@@ -35,6 +35,9 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
            | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
            | mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)
 PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+# Healthy though absent, as ArduPilot reports a fence it does not have (health = "not
+# failed"): MAVProxy says "fence breach" when this health bit is clear.
+HEALTHY_ABSENT = mavlink.MAV_SYS_STATUS_GEOFENCE
 
 
 FLOAT32_MAX = 3.4028234663852886e38
@@ -118,7 +121,7 @@ def isa_pressure_hpa(alt_m: float) -> float:
 # --- builders --------------------------------------------------------------------------
 
 def sys_status(s: VehicleStatus, prearm_ok: bool, drop_rate_cpct: int, errors_comm: int):
-    health = SENSORS | (PREARM if prearm_ok else 0)
+    health = SENSORS | HEALTHY_ABSENT | (PREARM if prearm_ok else 0)
     return mavlink.MAVLink_sys_status_message(
         SENSORS | PREARM, SENSORS | PREARM, health, 0,
         _int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX),
