@@ -20,7 +20,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from .. import frames
 from ..params import ParamError
-from .outbox import SEVERITY_DEBUG, SEVERITY_INFO, SEVERITY_WARNING, Outbox
+from .outbox import SEVERITY_DEBUG, SEVERITY_INFO, SEVERITY_WARNING
 from .telemetry import global_position, origin_of
 
 RETRANSMIT_WINDOW_US = 3_000_000

@@ -21,8 +21,8 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from ..params import ParamStore
 from . import ftp, telemetry
-from .commands import (ACCEPTED, DENIED, GLOBAL_AMSL, GLOBAL_REL, REJECTED, Cmd, Commands,
-                       Outcome, global_target)
+from .commands import ACCEPTED, DENIED, REJECTED, Commands, Outcome
+from .guided_item import guided_item
 from .identity import Identity
 from .missions import Missions
 from .outbox import SEVERITY_ERROR, SEVERITY_WARNING, Outbox
@@ -354,30 +354,7 @@ class MavlinkEndpoint:
             self.missions.handle(msg, sender, now_us)
 
     def _guided_item(self, msg, sender, now_us):
-        """ArduPilot's guided waypoint: a MISSION_ITEM(_INT) with current = 2 is a GUIDED
-        target (MAVProxy `guided`, QGC's "go to" without COMMAND_INT), current = 3 changes
-        only the altitude; answered with a MISSION_ACK."""
-        result, reason = mavlink.MAV_MISSION_ACCEPTED, None
-        scale = 1e-7 if msg.get_type() == "MISSION_ITEM_INT" else 1.0
-        if msg.command != mavlink.MAV_CMD_NAV_WAYPOINT:
-            result, reason = mavlink.MAV_MISSION_UNSUPPORTED, f"guided item: command {msg.command} not supported"
-        elif msg.frame not in GLOBAL_AMSL + GLOBAL_REL:
-            result, reason = mavlink.MAV_MISSION_UNSUPPORTED_FRAME, f"guided item: frame {msg.frame} not supported"
-        else:
-            status = self._status()
-            lat, lon = (math.nan, math.nan) if msg.current == 3 else (msg.x * scale, msg.y * scale)
-            cmd = Cmd(msg.command, 0, 0, 0, 0, lat, lon, msg.z, msg.frame, 0)
-            try:
-                pos = global_target(cmd, status)
-            except ValueError as exc:
-                result, reason = mavlink.MAV_MISSION_INVALID_PARAM5_X, f"guided item: {exc}"
-            else:
-                if not math.isfinite(pos[2]) or any(abs(v) > 100_000.0 for v in pos if math.isfinite(v)):
-                    result, reason = mavlink.MAV_MISSION_INVALID_PARAM7, "guided item: bad altitude or too far"
-                else:
-                    reason = self.commander.reposition(pos, None)
-                    if reason:
-                        result = mavlink.MAV_MISSION_DENIED
+        result, reason = guided_item(msg, self._status(), self.commander)
         self.outbox.add(mavlink.MAVLink_mission_ack_message(
             sender.sysid, sender.compid, result, msg.mission_type), sender.peer)
         if reason:
