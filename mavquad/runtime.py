@@ -20,7 +20,7 @@ import select
 import sys
 import time
 from dataclasses import dataclass, field
-from typing import Callable, Hashable, Protocol, Sequence
+from typing import Callable, Protocol, Sequence
 
 from mavquad.transports.base import Link
 
@@ -57,26 +57,24 @@ def _tighten_timer_slack() -> None:
 
 
 class Pacer:
-    """Vehicle time from the wall clock at `speed`: t_vehicle = t0 + (wall - wall0) * speed.
-
-    `lag_to(t_us)` re-anchors so that `t_us` is now (used when the loop gives up a lag)."""
+    """Vehicle time on the wall clock at `speed`: vehicle time t_us is due at monotonic
+    `wall0_ns + (t_us - t0_us) * ns_per_us`. Absolute deadlines, so lateness never
+    accumulates into drift; `reanchor(t_us)` makes t_us due now (a given-up lag)."""
 
     def __init__(self, speed: float, start_us: int = 0):
         if not speed > 0:
             raise ValueError("speed must be positive")
         self.speed = float(speed)
-        self._wall0_ns = time.monotonic_ns()
-        self._t0_us = start_us
+        self.ns_per_us = 1000.0 / self.speed
+        self.wall0_ns = time.monotonic_ns()
+        self.t0_us = start_us
 
-    def now_us(self) -> float:
-        return self._t0_us + (time.monotonic_ns() - self._wall0_ns) * 1e-3 * self.speed
-
-    def wall_s_until(self, t_us: float) -> float:
-        return (t_us - self.now_us()) * 1e-6 / self.speed
+    def deadline_ns(self, t_us: int) -> float:
+        return self.wall0_ns + (t_us - self.t0_us) * self.ns_per_us
 
     def reanchor(self, t_us: int) -> None:
-        self._wall0_ns = time.monotonic_ns()
-        self._t0_us = t_us
+        self.wall0_ns = time.monotonic_ns()
+        self.t0_us = t_us
 
 
 @dataclass
@@ -92,16 +90,7 @@ class RunStats:
     vehicle_s: float = 0.0
     late_max_us: float = 0.0
     late_sum_us: float = 0.0
-    late_hist: list = field(default_factory=lambda: [0] * _LATENESS_BINS)
-
-    def record_lateness(self, late_us: float) -> None:
-        if late_us < 0:
-            late_us = 0.0
-        self.late_sum_us += late_us
-        if late_us > self.late_max_us:
-            self.late_max_us = late_us
-        b = int(late_us / _LATENESS_BIN_US)
-        self.late_hist[b if b < _LATENESS_BINS else _LATENESS_BINS - 1] += 1
+    late_hist: list = field(default_factory=lambda: [0] * _LATENESS_BINS)   # 10 us bins
 
     def late_quantile_us(self, q: float) -> float:
         n = sum(self.late_hist)
@@ -285,13 +274,12 @@ class RunLoop:
         self._poll_endpoint()                 # the first heartbeat goes out at once
         self._flush()
         next_tick_us = vehicle.t_us + tick_us
-        ns_per_us = 1000.0 / pacer.speed
         ticks = 0
         late_sum_ns = 0
         late_max_ns = 0
         while not (self.stop_requested or should_stop()):
             now_ns = mono()
-            deadline_ns = pacer._wall0_ns + (next_tick_us - pacer._t0_us) * ns_per_us
+            deadline_ns = pacer.wall0_ns + (next_tick_us - pacer.t0_us) * pacer.ns_per_us
             early_ns = deadline_ns - now_ns
             if early_ns > 0 or now_ns - last_poll_ns >= poll_behind_ns:
                 try:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import select
 import signal
 import statistics
 import subprocess
@@ -104,6 +105,33 @@ def _take_off(c, alt_m: float = 5.0) -> bool:
     return False
 
 
+def _attitude_stamp(c):
+    """(wall s, vehicle s) at the next ATTITUDE."""
+    while True:
+        m = c.recv_match(type="ATTITUDE", blocking=True, timeout=5)
+        if m is None:
+            raise RuntimeError("no ATTITUDE")
+        return time.monotonic(), m.time_boot_ms / 1000.0
+
+
+def _drain_raw(c, wall_s: float) -> int:
+    """Read and discard datagrams without decoding them: a client that costs little CPU,
+    so the figure is the vehicle's, not pymavlink's."""
+    sock = c.port
+    n = 0
+    t_end = time.monotonic() + wall_s
+    while time.monotonic() < t_end:
+        r, _, _ = select.select([sock], [], [], 0.1)
+        if r:
+            try:
+                while True:
+                    sock.recv(65535)
+                    n += 1
+            except BlockingIOError:
+                pass
+    return n
+
+
 def achieved_factor(speed: float, flying: bool, wall_s: float) -> tuple[float, dict]:
     """Vehicle seconds per wall second seen by a client, and the loop's own stats."""
     rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats")
@@ -111,24 +139,17 @@ def achieved_factor(speed: float, flying: bool, wall_s: float) -> tuple[float, d
         c = _client(rp.port(0))
         if flying and not _take_off(c):
             return float("nan"), {}
-        samples = []
-        t_end = time.monotonic() + wall_s
-        while time.monotonic() < t_end:
-            m = c.recv_match(type="ATTITUDE", blocking=True, timeout=1)
-            if m is not None:
-                samples.append((time.monotonic(), m.time_boot_ms / 1000.0))
+        _drain_raw(c, 0.5)                      # let a take-off transient pass
+        w0, v0 = _attitude_stamp(c)
+        _drain_raw(c, wall_s)
+        w1, v1 = _attitude_stamp(c)
     finally:
         rp.stop()
     stats = {}
     for line in rp.stderr_lines:
         if line.startswith("{"):
             stats = json.loads(line)
-    if len(samples) < 2:
-        return float("nan"), stats
-    # skip the first half second (start-up, take-off transient)
-    t0 = next((s for s in samples if s[0] >= samples[0][0] + 0.5), samples[0])
-    t1 = samples[-1]
-    return (t1[1] - t0[1]) / (t1[0] - t0[0]), stats
+    return (v1 - v0) / (w1 - w0), stats
 
 
 def max_speed(flying: bool, speeds, wall_s: float):
@@ -150,13 +171,21 @@ def lateness_three_clients(wall_s: float) -> dict:
         clients = [_client(rp.port(0), 255), _client(rp.port(0), 254),
                    mavutil.mavlink_connection(f"tcp:127.0.0.1:{rp.port(1)}", source_system=253,
                                               dialect="all")]
+        socks = [c.port for c in clients]
         t_end = time.monotonic() + wall_s
+        next_hb = 0.0
         while time.monotonic() < t_end:
-            for c in clients:
-                while c.recv_match(blocking=False) is not None:
+            if time.monotonic() >= next_hb:          # stations send 1 Hz heartbeats
+                for c in clients:
+                    c.mav.heartbeat_send(6, 8, 0, 0, 0)
+                next_hb = time.monotonic() + 1.0
+            r, _, _ = select.select(socks, [], [], 0.1)
+            for sock in r:
+                try:
+                    while sock.recv(65535):
+                        pass
+                except (BlockingIOError, OSError):
                     pass
-            clients[0].mav.heartbeat_send(6, 8, 0, 0, 0)
-            time.sleep(0.01)
     finally:
         rp.stop()
     for line in rp.stderr_lines:
