@@ -16,6 +16,7 @@ here, at link level: the key applies to the link it arrived on.
 """
 from __future__ import annotations
 
+import gc
 import select
 import sys
 import time
@@ -253,6 +254,10 @@ class RunLoop:
         poll: at 40x the whole tick budget is 25 us."""
         pacer, vehicle, stats = self.pacer, self.vehicle, self.stats
         _tighten_timer_slack()
+        # Everything built so far (modules, the dialect's classes, the vehicle) lives for
+        # the whole run: keep it out of the collector's scans (measured: a 5 ms gen-1
+        # pause per few seconds at 1x goes away).
+        gc.freeze()
         mono = time.monotonic_ns
         sel = select.select
         step = vehicle.step
