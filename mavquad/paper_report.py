@@ -1,0 +1,41 @@
+"""Regenerate the paper comparison in one call: figures (PNG), the step-response table
+and the readings table (Markdown), into one folder.  Behind `mavquad paper --out DIR` and
+tools/reproduce_paper.py."""
+from __future__ import annotations
+
+import os
+
+from .paper import (CLAIM_S, DURATION_S, GAIN_SETS, MODELS, Experiment, dof_rows,
+                    markdown_table, readings_table)
+
+RESULTS_MD = "paper_results.md"
+
+
+def reproduce(out_dir: str, duration_s: float = DURATION_S, readings: bool = True,
+              readings_duration_s: float = 20.0, echo=print) -> dict:
+    """Fly the experiment, write the figures and the tables; returns what it wrote."""
+    from .paper_figures import require_matplotlib, write_figures
+    require_matplotlib()               # fail before the minutes of flying, not after
+    os.makedirs(out_dir, exist_ok=True)
+    echo(f"flying the standard step for {', '.join(GAIN_SETS)} on both models ({duration_s:g} s)")
+    exp = Experiment.run(duration_s)
+    figures = write_figures(exp, out_dir)
+    parts = [f"# The paper's step experiment, rerun\n",
+             "Standard step from hover at rest 10 m up: 1 m north, 1 m east, 1 m up, 30 deg "
+             f"of yaw at t = 0; {duration_s:g} s flown; 2 % band (2 cm / 0.5 deg where "
+             f"tighter); the paper claims every degree of freedom settles within {CLAIM_S:g} s.\n"]
+    rows_all = {}
+    for model in MODELS:
+        rows = dof_rows(exp.results[model], list(GAIN_SETS))
+        rows_all[model] = rows
+        title = "eq. 36, full model" if model == "full" else "eq. 39, simplified model"
+        parts.append(f"## {title}\n\n{markdown_table(rows, duration_s)}\n")
+    summary = []
+    if readings:
+        echo(f"flying every reading of Tables 3.2 and 3.3 ({readings_duration_s:g} s)")
+        table, summary = readings_table(readings_duration_s)
+        parts.append("## Readings of the published gains\n\n" + table + "\n")
+    path = os.path.join(out_dir, RESULTS_MD)
+    with open(path, "w") as f:
+        f.write("\n".join(parts))
+    return {"figures": figures, "table": path, "rows": rows_all, "readings": summary}
