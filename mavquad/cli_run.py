@@ -81,7 +81,19 @@ def _open_links(urls, sysid: int):
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
 def run(links, speed, sysid, profile, home_text, params_path, seed, log_dir, stats_out):
-    """Serve one vehicle over MAVLink until Ctrl-C."""
+    """Serve one vehicle over MAVLink until Ctrl-C.
+
+    The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
+    N/1. With no --link it sends to 127.0.0.1:14550 (QGroundControl) and 127.0.0.1:14540
+    (MAVSDK), as PX4 SITL does. On exit it saves the parameters (--params) and closes the
+    log and the sockets.
+
+    \b
+    Examples:
+      mavquad run --link udpin:127.0.0.1:14560          # pymavlink/MAVProxy udpout clients
+      mavquad run --link tcpin:127.0.0.1:5760 --params vehicle.parm --log logs
+      mavquad run --link /dev/ttyUSB0,57600 --profile px4
+    """
     home = _parse_home(home_text)
     opened = _open_links(links or DEFAULT_LINKS, sysid)
     stop = {"flag": False}

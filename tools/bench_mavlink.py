@@ -4,7 +4,8 @@
 1. time from starting the command to the first HEARTBEAT at a listening station;
 2. COMMAND_LONG -> COMMAND_ACK round trip at 1x (median, p99 over N commands);
 3. the real-time factor `run` holds with its default streams and one client, landed and
-   hovering, at the highest --speed it keeps up with (achieved >= 95 % of asked);
+   hovering, at the highest --speed it keeps up with (achieved >= 95 % of asked), and what
+   it reaches flat out (--speed 1000);
 4. tick lateness at 1x with three clients (the loop's own measurement, --stats).
 
 Usage: python tools/bench_mavlink.py [--quick] [--commands N]
@@ -224,6 +225,8 @@ def main() -> None:
                   f"{p99} us, slips {slips})")
         print(f"real-time factor held ({what}, default streams, one client): "
               + (f"{best[1]:.1f}x at --speed {best[0]:g}" if best else "below 10x"))
+        ceiling, _ = achieved_factor(1000.0, flying, window)
+        print(f"  {what}: --speed 1000 (flat out) -> achieved {ceiling:.1f}x")
 
     st = lateness_three_clients(window * 2)
     print(f"tick lateness at 1x, three clients (2 UDP, 1 TCP), {st.get('wall_s')} s: "
