@@ -230,7 +230,8 @@ def test_change_speed():
 
 def test_set_home():
     rig = Rig()
-    rig.cmd(179, 0, 0, 0, 0, 47.4, 8.55, 500.0)
+    out = rig.cmd(179, 0, 0, 0, 0, 47.4, 8.55, 500.0)
+    assert [p for m, p in out if m.get_type() == "HOME_POSITION"] == [None]   # to everyone
     assert rig.commander.calls[-1] == ("set_home", pytest.approx(47.4), pytest.approx(8.55), 500.0)
     rig.commander.pos = (10.0, 0.0, -2.0)
     rig.cmd(179, 1)                                # current position (fake has no set_home_current)

@@ -106,6 +106,7 @@ def test_extra_heartbeat_right_after_arming_and_mode_change():
     assert kinds[0] == "COMMAND_ACK" and "HEARTBEAT" in kinds
     hb = of_type(out, "HEARTBEAT")[0]
     assert hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    assert of_type(out, "HOME_POSITION")                # home is taken at arming
     assert hb.system_status == mavlink.MAV_STATE_ACTIVE
     out = rig.cmd(mavlink.MAV_CMD_DO_SET_MODE, 1 | 128, 4)  # armed bit set: ignored
     hb = of_type(out, "HEARTBEAT")[0]

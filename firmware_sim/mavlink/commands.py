@@ -100,6 +100,7 @@ class Outcome(NamedTuple):
     reason: str | None = None
     follow: tuple = ()                   # messages to send after the ACK (to the sender)
     severity: int | None = None          # of the STATUSTEXT (default: INFO if accepted, else WARNING)
+    broadcast: tuple = ()                # messages to send after the ACK to every peer
 
 
 OK = Outcome(ACCEPTED)
@@ -163,6 +164,8 @@ class Commands:
             self._ep.outbox.statustext(outcome.reason, sev, now_us=now_us)
         for m in outcome.follow:
             self._ep.outbox.add(m, sender.peer)
+        for m in outcome.broadcast:
+            self._ep.outbox.add(m)
 
     def _ack(self, command: int, result: int, sender) -> None:
         self._ep.outbox.add(mavlink.MAVLink_command_ack_message(
@@ -246,7 +249,7 @@ class Commands:
         if c.p1 == 1.0:
             here = getattr(self._ep.commander, "set_home_current", None)
             if here is not None:
-                return _commander(here())
+                return self._home_moved(here())
             lat, lon, alt = global_position(status)
         else:
             lat, lon, alt = c.p5, c.p6, c.p7
@@ -255,7 +258,14 @@ class Commands:
                 return Outcome(DENIED, "set home: bad latitude, longitude or altitude")
             if c.frame in GLOBAL_REL:
                 alt += status.home_alt_m
-        return _commander(self._ep.commander.set_home(lat, lon, alt))
+        return self._home_moved(self._ep.commander.set_home(lat, lon, alt))
+
+    def _home_moved(self, reason: str | None) -> Outcome:
+        """Accepted: every client sees the new home at once (as ArduPilot sends it)."""
+        if reason is not None:
+            return Outcome(REJECTED, reason)
+        home = self._ep.one_shot(R.MAVLINK_MSG_ID_HOME_POSITION) or ()
+        return Outcome(ACCEPTED, broadcast=tuple(home))
 
     # --- requests ------------------------------------------------------------------
     def _one_shot(self, msg_id: int, param2: float) -> Outcome:

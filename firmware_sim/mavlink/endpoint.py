@@ -204,6 +204,10 @@ class MavlinkEndpoint:
             if self._shown_state is not None:
                 out.append((self.identity.heartbeat(status), None))
                 out.append((self.identity.current_mode(status), None))
+                if shown[0] != self._shown_state[0]:       # home is set again at arming
+                    home = self._build(mavlink.MAVLINK_MSG_ID_HOME_POSITION, status)
+                    if home is not None:
+                        out.append((home, None))
             self._shown_state = shown
         return status
 
