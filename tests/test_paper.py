@@ -1,0 +1,71 @@
+"""The paper experiment: the figures and table regenerate, the tuned set meets the 4 s
+claim, the published sets under every reading are reported as they fly (they do not meet
+it), and a missing matplotlib is a clear error."""
+import math
+
+import pytest
+from click.testing import CliRunner
+
+from mavquad import paper
+from mavquad.cli import main
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def experiment():
+    return paper.Experiment.run(duration_s=5.0)
+
+
+def test_tuned_meets_the_claim_and_the_paper_sets_are_reported(experiment):
+    for model in paper.MODELS:
+        rows = paper.dof_rows(experiment.results[model], list(paper.GAIN_SETS))
+        assert len(rows) == 18
+        tuned = [r for r in rows if r["label"] == "tuned"]
+        assert all(r["meets_claim"] and r["settle_s"] <= 2.0 for r in tuned), tuned
+        table = paper.markdown_table(rows, 5.0)
+        assert table.count("\n") == 19
+        # the published sets under the presets' reading do not settle in 5 s
+        for g in ("paper-3.2", "paper-3.3"):
+            assert not all(r["meets_claim"] for r in rows if r["label"] == g)
+        assert "**no**" in table
+
+
+def test_figures_are_written(experiment, tmp_path):
+    from mavquad.paper_figures import write_figures
+    paths = write_figures(experiment, str(tmp_path))
+    assert len(paths) == 5
+    for p in paths:
+        data = open(p, "rb").read()
+        assert data[:8] == PNG and 10_000 < len(data) < 400_000
+
+
+def test_every_reading_flies_and_is_labelled():
+    specs = [("paper-3.3", rd.overrides) for rd in paper.READINGS]
+    r = paper.fly(specs, "full", duration_s=2.0)
+    assert not r.diverged.any()
+    m = r.metrics()
+    # none of them brings north within 2 cm of the setpoint in 2 s (the paper's sets are slow
+    # or stuck under every reading); the tuned set would be there by 1.5 s
+    assert all(math.isnan(v) for v in m["north"].settling_time_s)
+    # the readings really differ from each other
+    north = r.column("north_m")[-1]
+    assert len({round(float(v), 6) for v in north}) == len(specs)
+
+
+def test_paper_command_writes_figures_and_table(tmp_path):
+    res = CliRunner().invoke(main, ["paper", "--out", str(tmp_path), "--duration", "5",
+                                    "--no-readings"])
+    assert res.exit_code == 0, res.output
+    md = (tmp_path / "paper_results.md").read_text()
+    assert "eq. 36" in md and "eq. 39" in md and "| tuned | yaw |" in md
+    assert len(list(tmp_path.glob("*.png"))) == 5
+    assert "tuned      6/6" in res.output
+
+
+def test_paper_command_without_matplotlib_is_a_clear_error(tmp_path, monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    res = CliRunner().invoke(main, ["paper", "--out", str(tmp_path)])
+    assert res.exit_code != 0 and "mavquad[plot]" in res.output
+    assert "Traceback" not in res.output
