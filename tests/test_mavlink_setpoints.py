@@ -72,6 +72,17 @@ def test_partial_vectors_refused(mask):
     assert last_target(rig) is None and "together" in of_type(out, "STATUSTEXT")[0].text
 
 
+def test_qgc_altitude_change_mask_0xfff8():
+    """QGC (ArduPilot plugin): LOCAL_OFFSET_NED, type_mask 0xFFF8 (FORCE_SET among the
+    ignore bits), z = -climb: accepted, as ArduCopter does."""
+    rig = Rig()
+    rig.commander.pos = (3.0, 4.0, -10.0)
+    out = local(rig, M.MAV_FRAME_LOCAL_OFFSET_NED, 0xFFF8, pos=(0, 0, -5.0))
+    assert not of_type(out, "STATUSTEXT")
+    pos, vel, acc, yaw, rate = last_target(rig)
+    assert pos == pytest.approx((3.0, 4.0, -15.0)) and (vel, acc, yaw, rate) == (None,) * 4
+
+
 def test_force_refused():
     rig = Rig()
     out = local(rig, M.MAV_FRAME_LOCAL_NED, POS_BITS | VEL_BITS | M.POSITION_TARGET_TYPEMASK_FORCE_SET)

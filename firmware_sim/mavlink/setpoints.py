@@ -10,7 +10,7 @@ SET_POSITION_TARGET_LOCAL_NED frames follow ArduCopter (GCS_Mavlink.cpp):
 type_mask: each of position, velocity and acceleration is used whole or ignored whole (the
 commander takes 3-vectors); any mix of the three is honoured, with yaw, yaw rate, both or
 neither.  Yaw (or yaw rate) alone holds the current position.  Partial vectors and force
-setpoints are refused.  Every used value must be finite and within sane bounds; nothing
+setpoints (FORCE_SET with an acceleration) are refused; bits above 11 are ignored.  Every used value must be finite and within sane bounds; nothing
 non-finite is forwarded.  Refusals become a STATUSTEXT, repeats held back for a second
 because setpoints stream at 20 Hz.
 """
@@ -66,6 +66,13 @@ def _group(mask: int, bits: int, values, limit: float, what: str):
     return vec
 
 
+def _check_force(mask: int) -> None:
+    """FORCE_SET matters only with an acceleration (ArduCopter's rule): QGC's altitude
+    change sends type_mask 0xFFF8, every bit above position set."""
+    if mask & FORCE_BIT and (mask & ACC_BITS) != ACC_BITS:
+        raise Refused("force setpoints not supported")
+
+
 def _yaws(mask: int, yaw: float, yaw_rate: float):
     yaw_out = rate_out = None
     if not mask & YAW_BIT:
@@ -92,8 +99,7 @@ def resolve_local_ned(msg, status):
     frame, mask = msg.coordinate_frame, msg.type_mask
     if frame not in LOCAL_FRAMES:
         raise Refused(f"setpoint frame {frame} not supported")
-    if mask & FORCE_BIT:
-        raise Refused("force setpoints not supported")
+    _check_force(mask)
     pos = _group(mask, POS_BITS, (msg.x, msg.y, msg.z), POS_LIMIT_M, "position")
     vel = _group(mask, VEL_BITS, (msg.vx, msg.vy, msg.vz), VEL_LIMIT_M_S, "velocity")
     acc = _group(mask, ACC_BITS, (msg.afx, msg.afy, msg.afz), ACC_LIMIT_M_S2, "acceleration")
@@ -118,8 +124,7 @@ def resolve_global_int(msg, status):
     frame, mask = msg.coordinate_frame, msg.type_mask
     if frame not in GLOBAL_AMSL_FRAMES + GLOBAL_REL_FRAMES:
         raise Refused(f"setpoint frame {frame} not supported")
-    if mask & FORCE_BIT:
-        raise Refused("force setpoints not supported")
+    _check_force(mask)
     pos = None
     if (mask & POS_BITS) != POS_BITS:
         if mask & POS_BITS:
