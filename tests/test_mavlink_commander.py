@@ -127,3 +127,54 @@ def test_refusals_carry_the_commanders_reason():
     s.send(s.gcs.mav.param_set_encode(1, 1, b"PSC_Z_IMAX", 3.0, mavlink.MAV_PARAM_TYPE_REAL32))
     s.run(0.01)
     assert s.session.params["PSC_Z_IMAX"] == 3.0
+
+
+def test_three_clients_at_once_on_the_real_stack():
+    """A script flies (GUIDED setpoints), a station fetches every parameter and sets one,
+    a third client sends garbage-grade input: each gets its own answers, the flight goes on."""
+    s = Stack()
+    station = Client(sysid=255, compid=190, peer="station")
+    rogue = Client(sysid=17, compid=42, peer="rogue")
+    s.run(1.0)
+    s.cmd(176, 1, 4)
+    s.cmd(400, 1)
+    s.cmd(22, NAN, NAN, NAN, NAN, NAN, NAN, 4.0)
+    s.run(6.0)
+    station.send(s.ep, station.mav.param_request_list_encode(1, 1), s.t_us)
+    got = {"station": [], "mavsdk": [], "rogue": []}
+    ticks = [0]
+
+    def traffic():
+        ticks[0] += 1
+        if ticks[0] % 50 == 0:
+            s.send(s.gcs.mav.set_position_target_local_ned_encode(
+                0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x9F8, 0.0, 3.0, -4.0, 0, 0, 0, 0, 0, 0, 0, 0))
+            rogue.send(s.ep, rogue.mav.set_position_target_local_ned_encode(
+                0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0x9F8, NAN, 1e12, -4.0, 0, 0, 0, 0, 0, 0, 0, 0), s.t_us)
+            rogue.send(s.ep, rogue.mav.command_long_encode(1, 1, 31337, 0, *([NAN] * 7)), s.t_us)
+        if ticks[0] == 300:
+            station.send(s.ep, station.mav.param_set_encode(1, 1, b"WP_SPD", 6.0,
+                                                            mavlink.MAV_PARAM_TYPE_REAL32), s.t_us)
+
+    end = s.t_us + 8_000_000
+    while s.t_us < end:
+        traffic()
+        s.vehicle.step()
+        for m, peer in s.gcs.wire(s.ep.poll(s.t_us)):
+            s.last[m.get_type()] = m
+            for who in got:
+                if peer in (None, who):
+                    got[who].append(m)
+    count = s.ep.param_protocol.count
+    station_params = {m.param_index for m in got["station"] if m.get_type() == "PARAM_VALUE"}
+    assert station_params == set(range(count))
+    # the script sees only the change (under both its names), not the station's fetch
+    assert {m.param_id for m in got["mavsdk"] if m.get_type() == "PARAM_VALUE"} == {"WP_SPD", "WPNAV_SPEED"}
+    assert s.session.params["WP_SPD"] == 6.0
+    rogue_acks = [m for m in got["rogue"] if m.get_type() == "COMMAND_ACK"]
+    assert rogue_acks and all(a.result == mavlink.MAV_RESULT_UNSUPPORTED and a.target_system == 17
+                              for a in rogue_acks)
+    assert not [m for m in got["mavsdk"] if m.get_type() == "COMMAND_ACK"]
+    lp = s.last["LOCAL_POSITION_NED"]
+    assert lp.y == pytest.approx(3.0, abs=0.3) and lp.z == pytest.approx(-4.0, abs=0.3)
+    assert s.ep.handler_errors == 0
