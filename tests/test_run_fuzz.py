@@ -66,6 +66,19 @@ def random_message(rng: random.Random):
     return cls(*args)
 
 
+def drain(sock, counts: dict) -> None:
+    """Count what the vehicle sent to `sock`, by type (each datagram parsed on its own)."""
+    while True:
+        try:
+            data = sock.recv(65535)
+        except BlockingIOError:
+            return
+        parser = mavlink.MAVLink(None)
+        parser.robust_parsing = True
+        for m in parser.parse_buffer(data) or ():
+            counts[m.get_type()] = counts.get(m.get_type(), 0) + 1
+
+
 @pytest.mark.parametrize("seed", [1, 2])
 def test_hostile_messages_do_not_stop_or_fault_the_vehicle(seed):
     rng = random.Random(seed)
@@ -76,6 +89,8 @@ def test_hostile_messages_do_not_stop_or_fault_the_vehicle(seed):
         c.mav.heartbeat_send(6, 8, 0, 0, 0)
         assert c.recv_match(type="HEARTBEAT", blocking=True, timeout=10) is not None
         raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        raw.setblocking(False)
+        answers: dict[str, int] = {}
         packer = mavlink.MAVLink(None, 254, 190)
         texts = []
         sent = 0
@@ -95,20 +110,13 @@ def test_hostile_messages_do_not_stop_or_fault_the_vehicle(seed):
             sent += 1
             if i % 50 == 0:
                 time.sleep(0.02)
+                drain(raw, answers)       # a full receive buffer would hide the answers
                 while (m := c.recv_match(type="STATUSTEXT", blocking=False)) is not None:
                     texts.append(m.text)
         assert sent > 400
         time.sleep(0.5)
         # guard: the fuzz reached the handlers (the raw sender got answers as a peer)
-        raw.setblocking(False)
-        parser = mavlink.MAVLink(None)
-        answers = {}
-        try:
-            while True:
-                for m in parser.parse_buffer(raw.recv(65535)) or ():
-                    answers[m.get_type()] = answers.get(m.get_type(), 0) + 1
-        except (BlockingIOError, mavlink.MAVError):
-            pass
+        drain(raw, answers)
         assert answers.get("COMMAND_ACK", 0) >= 10, answers
         while (m := c.recv_match(type="STATUSTEXT", blocking=False)) is not None:
             texts.append(m.text)
