@@ -70,7 +70,11 @@ def batch_params(n: int, preset: str = "tuned", overrides: Mapping[str, object] 
 
 
 def _constants(afs: Sequence[Airframe]) -> ModelConstants:
-    col = lambda attr: np.array([getattr(a, attr) for a in afs], dtype=float)   # noqa: E731
+    """Per-vehicle constants; a constant shared by the whole batch stays a Python float
+    (the same IEEE operations, fewer array operations: (I_y - I_z) is then one float)."""
+    def col(attr):
+        values = [float(getattr(a, attr)) for a in afs]
+        return values[0] if len(set(values)) == 1 else np.array(values)
     return ModelConstants(col("mass_kg"), col("b_n_s2"), col("d_nm_s2"), col("arm_m"),
                           col("ixx_kg_m2"), col("iyy_kg_m2"), col("izz_kg_m2"),
                           col("rotor_inertia_kg_m2"), col("kd_x_n_s_m"), col("kd_y_n_s_m"),
@@ -98,7 +102,7 @@ class BatchPlant:
         self.any_lag = bool(self.lagged.any())
         # math.exp, as the scalar plant computes it each step (dt is fixed here)
         self.lag_a = np.array([math.exp(-dt_s / t) if t > 0.0 else 0.0 for t in tau])
-        self.weight_n = self.c.mass_kg * self.c.g
+        self.weight_n = np.broadcast_to(self.c.mass_kg * self.c.g, (self.n,))
 
     def reset(self, state, on_ground=None) -> None:
         """state: 12 rows (arrays over vehicles) [paper frame]; rotors at hover (airborne)

@@ -59,12 +59,12 @@ def plot(log, out_path):
               help="a .parm file with FRAME_MASS, FRAME_B, FRAME_D, FRAME_L, FRAME_I*, "
                    "MOT_TW_RATIO (missing ones: Table 3.1); default Table 3.1")
 @click.option("--seed", type=int, default=0, show_default=True)
-@click.option("--generations", type=click.IntRange(1, 500), default=30, show_default=True)
+@click.option("--generations", type=click.IntRange(1, 500), default=40, show_default=True)
 @click.option("--population", type=click.IntRange(4, 2000), default=96, show_default=True,
-              help="candidate gain sets per generation (x 5 scenarios = vehicles per batch)")
+              help="candidate gain sets per generation (each flies every scenario)")
 @click.option("--duration", type=click.FloatRange(min=1.0, max=60.0), default=5.0,
               show_default=True, help="vehicle seconds per step run")
-@click.option("--robust-settle", type=click.FloatRange(min=0.5, max=60.0), default=3.0,
+@click.option("--robust-settle", type=click.FloatRange(min=0.5, max=60.0), default=2.5,
               show_default=True, help="settling limit [s] at +-20 % mass and inertia")
 @click.option("--max-overshoot", type=click.FloatRange(min=0.0), default=10.0, show_default=True,
               help="[%] per stepped degree of freedom")

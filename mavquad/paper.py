@@ -77,9 +77,9 @@ def _overrides(specs: list[tuple[str, dict]]) -> dict[str, np.ndarray]:
 
 
 def fly(specs: list[tuple[str, dict]], model: str, duration_s: float = DURATION_S,
-        airframes: list[Airframe] | None = None) -> BatchStepResult:
-    """The standard step for each spec (one batch vehicle each)."""
-    return run_steps(STEP_TO_NED, STEP_YAW_RAD, from_ned=FROM_NED, duration_s=duration_s,
+        airframes: list[Airframe] | None = None, yaw_rad=STEP_YAW_RAD) -> BatchStepResult:
+    """The standard step for each spec (one batch vehicle each); yaw_rad scalar or per spec."""
+    return run_steps(STEP_TO_NED, yaw_rad, from_ned=FROM_NED, duration_s=duration_s,
                      n=len(specs), params_override=_overrides(specs), model=model,
                      airframes=airframes or [TABLE_3_1] * len(specs))
 
@@ -139,38 +139,86 @@ def markdown_table(rows: list[dict], duration_s: float = DURATION_S) -> str:
     return "\n".join(out)
 
 
+STEPS = (("with 30 deg yaw", STEP_YAW_RAD), ("position only", 0.0))
+
+
 def readings_table(duration_s: float = 20.0) -> tuple[str, list[dict]]:
-    """Every reading x Tables 3.2/3.3 x both models: worst settling, and the verdict."""
-    lines = ["| reading | limits | gain set | model | worst 2 % settling [s] | DOF settled within 4 s "
-             "| max error at 4 s (pos m / ang deg) | diverged |", "|---|---|---|---|---|---|---|---|"]
+    """Every reading x limits x Tables 3.2/3.3 x step (with and without the yaw step) x
+    both models: worst settling, DOF settled within 4 s, error left at 4 s."""
+    lines = ["| reading | limits | gain set | step | model | worst 2 % settling [s] "
+             "| DOF settled within 4 s | max error at 4 s (m / deg) | diverged |",
+             "|---|---|---|---|---|---|---|---|---|"]
     summary = []
     for model in MODELS:
-        specs, labels, afs = [], [], []
-        for limits in ("project", "near-unlimited"):
-            for rd in READINGS:
-                for g in ("paper-3.2", "paper-3.3"):
-                    extra = dict(rd.overrides, **(UNLIMITED if limits != "project" else {}))
-                    specs.append((g, extra))
-                    afs.append(UNLIMITED_AIRFRAME if limits != "project" else TABLE_3_1)
-                    labels.append((rd, g, limits))
-        r = fly(specs, model, duration_s, afs)
+        specs, labels, afs, yaws = [], [], [], []
+        for step_name, yaw in STEPS:
+            for limits in ("project", "near-unlimited"):
+                for rd in READINGS:
+                    for g in ("paper-3.2", "paper-3.3"):
+                        extra = dict(rd.overrides, **(UNLIMITED if limits != "project" else {}))
+                        specs.append((g, extra))
+                        afs.append(UNLIMITED_AIRFRAME if limits != "project" else TABLE_3_1)
+                        labels.append((rd, g, limits, step_name, yaw))
+                        yaws.append(yaw)
+        r = fly(specs, model, duration_s, afs, np.array(yaws))
         m = r.metrics()
-        t = r.log.t_s
-        i4 = int(np.searchsorted(t, CLAIM_S))
-        for i, (rd, g, limits) in enumerate(labels):
+        i4 = int(np.searchsorted(r.log.t_s, CLAIM_S))
+        for i, (rd, g, limits, step_name, yaw) in enumerate(labels):
             settles = [float(m[d].settling_time_s[i]) for d in DOF_NAMES]
-            ok = sum((not math.isnan(s)) and s <= CLAIM_S for s in settles)
-            worst = "never" if any(math.isnan(s) for s in settles) else f"{max(settles):.2f}"
+            ok = sum((not math.isnan(x)) and x <= CLAIM_S for x in settles)
+            never = any(math.isnan(x) for x in settles)
+            worst = f"not within {duration_s:g} s" if never else f"{max(settles):.2f}"
             pos_err = max(abs(float(r.column(c)[i4, i]) - tgt) for c, tgt in
                           (("north_m", STEP_TO_NED[0]), ("east_m", STEP_TO_NED[1]),
                            ("down_m", STEP_TO_NED[2])))
-            yaw_err = abs(math.remainder(float(r.column("yaw_rad")[i4, i]) - STEP_YAW_RAD, 2 * math.pi))
+            yaw_err = abs(math.remainder(float(r.column("yaw_rad")[i4, i]) - yaw, 2 * math.pi))
             ang_err = max(abs(float(r.column("roll_rad")[i4, i])),
                           abs(float(r.column("pitch_rad")[i4, i])), yaw_err) * RAD_TO_DEG
-            row = dict(reading=rd.key, limits=limits, gains=g, model=model, worst=worst, ok=ok,
-                       pos_err_m=pos_err, ang_err_deg=ang_err, diverged=bool(r.diverged[i]))
+            row = dict(reading=rd.key, limits=limits, gains=g, step=step_name, model=model,
+                       worst=worst, ok=ok, pos_err_m=pos_err, ang_err_deg=ang_err,
+                       diverged=bool(r.diverged[i]))
             summary.append(row)
-            lines.append(f"| {rd.title} | {limits} | {g} | {model} | {worst if worst != 'never' else f'not within {duration_s:g} s'}"
-                         f" | {ok} / 6 | {_fmt(pos_err, 3, 'nan')} / {_fmt(ang_err, 2, 'nan')} "
-                         f"| {'yes' if row['diverged'] else 'no'} |")
+            lines.append(f"| {rd.title} | {limits} | {g} | {step_name} | {model} | {worst} | "
+                         f"{ok} / 6 | {_fmt(pos_err, 3, 'nan')} / {_fmt(ang_err, 2, 'nan')} | "
+                         f"{'yes' if row['diverged'] else 'no'} |")
     return "\n".join(lines), summary
+
+
+def best_settling_over_scale(p: float, i: float, d: float, t_end_s: float = 200.0) -> tuple[float, float]:
+    """A reading-independent bound: one PID channel on a double integrator, y'' = k (P e +
+    I int e - D y'), e = 1 - y, for every common scale k of its gains (SI: k = 1; pseudo
+    units: k = b, l b or d, divided by an inertia or not; degrees: x 180/pi ...).  Returns
+    the shortest 2 % settling time of a unit step over k in 1e-10..1e4, and that k."""
+    best = (math.inf, math.nan)
+    t = np.linspace(0.0, t_end_s, 20001)
+    for k in np.logspace(-10, 4, 701):
+        if i == 0.0:
+            a = np.array([[0.0, 1.0], [-k * p, -k * d]])
+            b = np.array([0.0, k * p])
+        else:
+            a = np.array([[0.0, 1.0, 0.0], [-k * p, -k * d, k * i], [-1.0, 0.0, 0.0]])
+            b = np.array([0.0, k * p, 1.0])
+        lam, v = np.linalg.eig(a)
+        if np.max(lam.real) >= 0.0:
+            continue
+        growth = (np.exp(np.outer(t, lam)) - 1.0) / lam          # x(t) = V g(t) V^-1 b
+        y = (v @ (growth * (np.linalg.solve(v, b))).T).real[0]
+        out = np.nonzero(np.abs(y - 1.0) > 0.02)[0]
+        settle = 0.0 if len(out) == 0 else (math.inf if out[-1] == len(t) - 1 else t[out[-1] + 1])
+        if settle < best[0]:
+            best = (float(settle), float(k))
+    return best
+
+
+def scale_bound_table() -> str:
+    from firmware_sim.gains import PAPER_3_2, PAPER_3_3
+    lines = ["| channel | Table | P | I | D | best 2 % settling of a unit step over every scale k [s] | at k |",
+             "|---|---|---|---|---|---|---|"]
+    for axis, label in (("PSC_X", "x"), ("PSC_Y", "y"), ("PSC_Z", "z"), ("ATC_RLL", "phi"),
+                        ("ATC_PIT", "theta"), ("ATC_YAW", "psi")):
+        for table, gains in (("3.2", PAPER_3_2), ("3.3", PAPER_3_3)):
+            p, i, d = (gains[f"{axis}_{t}"] for t in "PID")
+            settle, k = best_settling_over_scale(p, i, d)
+            lines.append(f"| {label} | {table} | {p:g} | {i:g} | {d:g} | "
+                         f"{'never' if math.isinf(settle) else f'{settle:.2f}'} | {k:.3g} |")
+    return "\n".join(lines)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 
 from .paper import (CLAIM_S, DURATION_S, GAIN_SETS, MODELS, Experiment, dof_rows,
-                    markdown_table, readings_table)
+                    markdown_table, readings_table, scale_bound_table)
 
 RESULTS_MD = "paper_results.md"
 
@@ -35,6 +35,9 @@ def reproduce(out_dir: str, duration_s: float = DURATION_S, readings: bool = Tru
         echo(f"flying every reading of Tables 3.2 and 3.3 ({readings_duration_s:g} s)")
         table, summary = readings_table(readings_duration_s)
         parts.append("## Readings of the published gains\n\n" + table + "\n")
+    parts.append("## A bound that does not depend on the reading\n\n"
+                 "Each channel alone on a double integrator, its gains scaled by one common "
+                 "factor k (mavquad.paper.best_settling_over_scale):\n\n" + scale_bound_table() + "\n")
     path = os.path.join(out_dir, RESULTS_MD)
     with open(path, "w") as f:
         f.write("\n".join(parts))

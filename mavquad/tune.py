@@ -3,12 +3,13 @@ psi) for an airframe, with the batch simulator evaluating a whole population at 
 
 Objective: the worst 2 % settling time over the six degrees of freedom of the objective
 scenarios (by default the standard step -- 1 m N, 1 m E, 1 m up, 30 deg yaw -- on the
-nominal airframe).  Constraints, in every scenario: overshoot <= 10 % on each stepped
+nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constraints, in every scenario: overshoot <= 10 % on each stepped
 degree of freedom, tilt <= a limit, rotors at their limit for at most a given time,
 no divergence, every degree of freedom settled; and robustness: on the four corners of
 +-20 % mass and inertia (the firmware still believing the nominal airframe) every degree
-of freedom settles within a limit (3 s by default, the issue's 4 s with a margin).  A candidate that breaks one
-ranks after every candidate that breaks none (ordered by how far it breaks them).
+of freedom settles within a limit (2.5 s by default, the issue's 4 s with a margin).
+A candidate that breaks one ranks after every candidate that breaks none (ordered by how
+far it breaks them).
 
 Search: a cross-entropy method (a (mu, lambda) evolution strategy with a diagonal Gaussian)
 in the logarithm of the gains, from a start set derived from the airframe-independent
@@ -69,14 +70,16 @@ class Scenario:
     mass_scale: float = 1.0
     inertia_scale: float = 1.0
     settle_limit_s: float | None = None
+    model: str | None = None          # None: the model of the run ("full" by default)
 
 
-def default_scenarios(robust_settle_s: float = 3.0) -> list[Scenario]:
-    """The standard step on the nominal airframe (objective) and on the four corners of
-    +-20 % mass and inertia (constraint: settle within robust_settle_s; the issue asks for
-    4 s, the default keeps a second of margin)."""
+def default_scenarios(robust_settle_s: float = 2.5) -> list[Scenario]:
+    """The standard step on the nominal airframe, on the run's model and on the eq. 39
+    simplified model (objective), and on the four corners of +-20 % mass and inertia (constraint: settle within robust_settle_s; the issue asks for
+    4 s, the default keeps 1.5 s of margin)."""
     to, yaw = STANDARD_STEP
-    out = [Scenario("standard step, nominal", to, yaw)]
+    out = [Scenario("standard step, nominal", to, yaw),
+           Scenario("standard step, nominal, eq. 39 model", to, yaw, model="simplified")]
     out += [Scenario(f"standard step, mass x{m:g}, inertia x{i:g}", to, yaw, m, i,
                      robust_settle_s) for m, i in ROBUST_CORNERS]
     return out
@@ -125,9 +128,34 @@ class Evaluation:
 def evaluate(candidates: Sequence[dict[str, float]], scenarios: Sequence[Scenario],
              airframe: Airframe = TABLE_3_1, duration_s: float = 5.0, model: str = "full",
              base: dict[str, float] | None = None) -> Evaluation:
-    """Fly every candidate in every scenario in one batch (C x S vehicles)."""
+    """Fly every candidate in every scenario: one batch (C x S vehicles) per model."""
     n_c, n_s = len(candidates), len(scenarios)
-    n = n_c * n_s
+    shape = (n_c, n_s)
+    settle = np.full(shape, -np.inf)
+    overshoot, tilt, sat = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    diverged = np.zeros(shape, dtype=bool)
+    per_dof = {}
+    models = [s.model or model for s in scenarios]
+    for m_name in dict.fromkeys(models):
+        cols = [j for j, m in enumerate(models) if m == m_name]
+        r = _fly(candidates, [scenarios[j] for j in cols], airframe, duration_s, m_name, base)
+        sub = (n_c, len(cols))
+        for name, dm in r.metrics().items():
+            st = np.where(np.isnan(dm.settling_time_s), np.inf, dm.settling_time_s).reshape(sub)
+            per_dof.setdefault(name, np.zeros(shape))[:, cols] = st
+            settle[:, cols] = np.maximum(settle[:, cols], st)
+            overshoot[:, cols] = np.maximum(overshoot[:, cols],
+                                            np.nan_to_num(dm.overshoot_pct, nan=0.0).reshape(sub))
+        diverged[:, cols] = r.diverged.reshape(sub)
+        tilt[:, cols] = np.degrees(r.max_tilt_rad).reshape(sub)
+        sat[:, cols] = (r.saturated_fraction * duration_s).reshape(sub)
+    settle = np.where(diverged, np.inf, settle)
+    limits = np.array([np.nan if s.settle_limit_s is None else s.settle_limit_s for s in scenarios])
+    return Evaluation(settle, overshoot, tilt, sat, diverged, limits, per_dof)
+
+
+def _fly(candidates, scenarios, airframe, duration_s, model, base):
+    n_c, n_s = len(candidates), len(scenarios)
     base = dict(PRESETS["tuned"] if base is None else base)
     base.update(airframe_params(airframe))
     overrides = {k: v for k, v in base.items() if k not in GAIN_NAMES}
@@ -136,25 +164,8 @@ def evaluate(candidates: Sequence[dict[str, float]], scenarios: Sequence[Scenari
     afs = [airframe.scaled(s.mass_scale, s.inertia_scale) for s in scenarios] * n_c
     to = np.tile(np.array([s.to_ned for s in scenarios]).T, (1, n_c))
     yaw = np.tile([s.to_yaw_rad for s in scenarios], n_c)
-    r = run_steps(to, yaw, airframes=afs, duration_s=duration_s, model=model,
-                  params_override=overrides)
-    m = r.metrics()
-    shape = (n_c, n_s)
-    settle = np.full(n, -np.inf)
-    overshoot = np.zeros(n)
-    per_dof = {}
-    for name, dm in m.items():
-        s = np.where(np.isnan(dm.settling_time_s), np.inf, dm.settling_time_s)
-        per_dof[name] = s.reshape(shape)
-        settle = np.maximum(settle, s)
-        overshoot = np.maximum(overshoot, np.nan_to_num(dm.overshoot_pct, nan=0.0))
-    diverged = r.diverged
-    settle = np.where(diverged, np.inf, settle)
-    limits = np.array([np.nan if s.settle_limit_s is None else s.settle_limit_s for s in scenarios])
-    return Evaluation(settle.reshape(shape), overshoot.reshape(shape),
-                      np.degrees(r.max_tilt_rad).reshape(shape),
-                      (r.saturated_fraction * duration_s).reshape(shape),
-                      diverged.reshape(shape), limits, per_dof)
+    return run_steps(to, yaw, airframes=afs, duration_s=duration_s, model=model,
+                     params_override=overrides)
 
 
 def airframe_params(af: Airframe) -> dict[str, float]:
@@ -188,7 +199,7 @@ class TuneResult:
     evaluated: int                  # candidates flown
 
 
-def tune(airframe: Airframe = TABLE_3_1, *, seed: int = 0, generations: int = 25,
+def tune(airframe: Airframe = TABLE_3_1, *, seed: int = 0, generations: int = 40,
          population: int = 96, elite_fraction: float = 0.25, duration_s: float = 5.0,
          scenarios: Sequence[Scenario] | None = None, criteria: Criteria = Criteria(),
          model: str = "full", start: dict[str, float] | None = None, sigma0: float = 0.5,

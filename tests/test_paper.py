@@ -69,3 +69,14 @@ def test_paper_command_without_matplotlib_is_a_clear_error(tmp_path, monkeypatch
     res = CliRunner().invoke(main, ["paper", "--out", str(tmp_path)])
     assert res.exit_code != 0 and "mavquad[plot]" in res.output
     assert "Traceback" not in res.output
+
+
+def test_reading_independent_bound():
+    # x of Tables 3.2/3.3 can settle in isolation (best near k = b: the pseudo-unit reading)
+    settle_x, k_x = paper.best_settling_over_scale(1e5, 0.0, 1e5)
+    assert 2.0 < settle_x < 2.7 and 1e-5 < k_x < 6e-5
+    # theta of Table 3.3: no scale of its gains settles a unit step within 4 s
+    settle_th, _ = paper.best_settling_over_scale(100.0, 0.25, 200.0)
+    assert 4.3 < settle_th < 5.0
+    # an ideal PD channel (wn = 10 rad/s, damping 0.8) settles fast: the bound can pass
+    assert paper.best_settling_over_scale(100.0, 0.0, 16.0)[0] < 0.8
