@@ -31,18 +31,19 @@ def _table(rows: dict[str, tuple[float, float, float]]) -> dict[str, float]:
     return out
 
 
-# Chosen by closed-loop simulation of the standard step (1 m N, 1 m E, 1 m up, 30 deg yaw)
-# on the Table 3.1 airframe: position natural frequency 6 rad/s with damping 0.9
-# (P = 36, D = 10.8), attitude 40 rad/s with damping 0.8 (P = 1600, D = 64), yaw 5 rad/s
-# critically damped (P = 25, D = 10); a fast z integrator (40) behind a 0.1 m zone carries a
-# +-20 % mass error. See README "Gain sets" for the measured responses.
+# Found by `mavquad tune --seed 0` (its defaults: 40 generations x 96 candidates; the command
+# and its report are in docs/PAPER.md): the worst 2 % settling time of the standard step
+# (1 m N, 1 m E, 1 m up, 30 deg yaw) on the Table 3.1 airframe, eq. 36 and eq. 39 models,
+# minimised subject to overshoot <= 10 %, tilt <= 40 deg, rotors at their limit <= 1.25 s
+# and settling within 2.5 s at +-20 % mass and inertia.  Measured: 1.67 s on both models,
+# <= 2.47 s at the +-20 % corners, overshoot <= 7.4 %, tilt <= 35.0 deg.
 TUNED = _table({
-    "X": (36.0, 0.5, 10.8),
-    "Y": (36.0, 0.5, 10.8),
-    "Z": (36.0, 40.0, 10.8),
-    "RLL": (1600.0, 20.0, 64.0),
-    "PIT": (1600.0, 20.0, 64.0),
-    "YAW": (25.0, 1.0, 10.0),
+    "X": (15.18, 1.108, 6.609),
+    "Y": (14.58, 0.7523, 5.993),
+    "Z": (25.88, 27.37, 9.026),
+    "RLL": (1597.0, 15.42, 95.86),
+    "PIT": (1154.0, 6.513, 94.13),
+    "YAW": (11.8, 0.4224, 6.756),
 })
 
 PAPER_3_2 = _table({   # Table 3.2, as printed
