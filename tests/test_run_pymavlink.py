@@ -270,6 +270,30 @@ def test_tlog_readable_by_mavlogdump(vehicle, tmp_path):
     assert out.returncode == 0, out.stderr
     assert "COMMAND_LONG" in out.stdout and "COMMAND_ACK" in out.stdout
     assert "HEARTBEAT" in out.stdout
+    # the log's timestamps are vehicle time: they step exactly as the messages' own clock
+    mlog = mavutil.mavlink_connection(str(logs[0]), dialect="all")
+    pairs = []
+    while (m := mlog.recv_match(type="ATTITUDE")) is not None:
+        pairs.append((m._timestamp, m.time_boot_ms / 1000.0))
+    assert len(pairs) >= 5
+    for stamp, boot in pairs:
+        assert stamp - pairs[0][0] == pytest.approx(boot - pairs[0][1], abs=0.002)
+
+
+def test_tlog_timestamps_follow_vehicle_time_at_speed(vehicle, tmp_path):
+    rp = vehicle("--log", str(tmp_path), "--speed", "8")
+    c = connect_udp(rp.port(0))
+    assert wait_vehicle_heartbeat(c) is not None
+    last = recv(c, "ATTITUDE", cond=lambda m: m.time_boot_ms > 4000)
+    assert last is not None
+    assert rp.stop() == 0
+    mlog = mavutil.mavlink_connection(str(next(tmp_path.glob("*.tlog"))), dialect="all")
+    pairs = []
+    while (m := mlog.recv_match(type="ATTITUDE")) is not None:
+        pairs.append((m._timestamp, m.time_boot_ms / 1000.0))
+    span_log = pairs[-1][0] - pairs[0][0]
+    span_boot = pairs[-1][1] - pairs[0][1]
+    assert span_boot > 3.0 and span_log == pytest.approx(span_boot, abs=0.002)
 
 
 def test_params_file_saved_and_reloaded(vehicle, tmp_path):
