@@ -146,15 +146,21 @@ def plot_tlog(plt, path: str, out: str) -> None:
     ax[2, 1].plot(tg, np.asarray(rel) / 1000.0)
     ax[2, 1].set_ylabel("relative altitude [m]")
     track = ax[2, 2]
-    track.plot(np.asarray(lon) / 1e7, np.asarray(lat) / 1e7, label="track")
     wps = _mission(msgs)
-    if wps:
-        wlat, wlon = zip(*wps)
-        track.plot(wlon, wlat, "r--o", ms=4, lw=1, label="mission")
-    track.set_xlabel("longitude [deg]")
-    track.set_ylabel("latitude [deg]")
+    if len(lat) or wps:
+        # metres north/east of the first fix (or of the first mission item)
+        lat0, lon0 = (lat[0] / 1e7, lon[0] / 1e7) if len(lat) else wps[0]
+        ne = lambda la, lo: frames.ned_from_global(la, lo, 0.0, lat0, lon0, 0.0)[:2]   # noqa: E731
+        if len(lat):
+            n, e = zip(*(ne(a / 1e7, o / 1e7) for a, o in zip(lat, lon)))
+            track.plot(e, n, label="track")
+        if wps:
+            wn, we = zip(*(ne(a, o) for a, o in wps))
+            track.plot(we, wn, "r--o", ms=4, lw=1, label="mission")
+        track.set_aspect("equal", adjustable="datalim")
+    track.set_xlabel("east of first fix [m]")
+    track.set_ylabel("north of first fix [m]")
     track.set_title("ground track (GLOBAL_POSITION_INT)", fontsize=9)
-    track.ticklabel_format(useOffset=False, style="plain")
     track.legend(fontsize=7)
     for a in ax.ravel():
         a.grid(alpha=0.3)
