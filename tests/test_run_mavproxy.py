@@ -97,6 +97,10 @@ def test_mavproxy_fetch_set_guided_arm_takeoff(tmp_path):
         mp.send("param fetch")
         line = mp.expect("Received")
         assert line is not None and "parameters" in line, "\n".join(mp.lines)
+        fetched = int(line.split("Received")[1].split()[0])
+        obs.mav.param_request_read_send(1, 1, b"", 0)
+        first = _recv(obs, "PARAM_VALUE", lambda m: m.param_index == 0)
+        assert first is not None and fetched == first.param_count     # every one of them
         mp.send("param set WP_SPD 6.5")
         obs.mav.param_request_read_send(1, 1, b"WP_SPD", -1)
         deadline = time.monotonic() + 10
