@@ -112,14 +112,21 @@ class Observer:
         self.c.close()
 
 
-@pytest.mark.parametrize("profile", ["ardupilot", "px4"])
-def test_mavsdk_arm_takeoff_offboard_land(profile):
-    port = free_udp_port()
-    rp = RunProcess("--link", f"udpout:127.0.0.1:{port}", "--link", "udpin:127.0.0.1:0",
+@pytest.mark.parametrize("profile, transport", [("ardupilot", "udp"), ("px4", "udp"),
+                                                ("ardupilot", "tcp")])
+def test_mavsdk_arm_takeoff_offboard_land(profile, transport):
+    if transport == "udp":
+        port = free_udp_port()
+        vehicle_link, sdk_url = f"udpout:127.0.0.1:{port}", f"udpin://127.0.0.1:{port}"
+    else:
+        vehicle_link, sdk_url = "tcpin:127.0.0.1:0", None
+    rp = RunProcess("--link", vehicle_link, "--link", "udpin:127.0.0.1:0",
                     "--profile", profile, "--speed", "2")
+    if sdk_url is None:
+        sdk_url = f"tcpout://127.0.0.1:{rp.port(0)}"          # MAVSDK as the TCP client
     obs = Observer(rp.port(1))
     try:
-        out = subprocess.run([sys.executable, "-c", SESSION, f"udpin://127.0.0.1:{port}"],
+        out = subprocess.run([sys.executable, "-c", SESSION, sdk_url],
                              capture_output=True, text=True, timeout=240)
         steps = {}
         for line in out.stdout.splitlines():
