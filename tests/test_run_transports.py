@@ -46,7 +46,7 @@ def test_serial_urls(url, device, baud):
 @pytest.mark.parametrize("url", [
     "", "udpout", "udpout:127.0.0.1", "udpout:127.0.0.1:abc", "udpout:127.0.0.1:70000",
     "bogus:1.2.3.4:5", "udpin:1.2.3.4:5:6", "/dev/ttyUSB0,fast", "serial:", "udpout:127.0.0.1:0",
-    "udpin:[::1]:14550", "udpin:ho st:1",
+    "udpin:[::1]:14550", "udpin:ho st:1", "tcp:127.0.0.1:5760",
 ])
 def test_bad_urls_one_line(url):
     with pytest.raises(LinkURLError) as e:

@@ -85,6 +85,9 @@ def parse_link_url(url: str) -> LinkSpec:
     kind = ALIASES.get(kind, kind)
     if kind == "serial":
         return _parse_serial(rest, url, ":")
+    if kind in ("tcp", "tcpout"):
+        raise LinkURLError(f"bad link {url!r}: the vehicle does not dial out over TCP; "
+                           "use tcpin:HOST:PORT and let the station connect")
     if kind not in KINDS:
         raise LinkURLError(f"bad link {url!r}: unknown kind {kind!r} "
                            f"(use {', '.join(KINDS)})")
