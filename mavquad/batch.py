@@ -328,14 +328,12 @@ def run_steps(to_ned, to_yaw_rad=0.0, *, from_ned=(0.0, 0.0, -10.0), duration_s:
     to_ned = np.asarray(to_ned, dtype=float)
     from_ned = np.asarray(from_ned, dtype=float)
     yaw = np.asarray(to_yaw_rad, dtype=float)
-    if n is None:
-        if not isinstance(airframes, Airframe):
-            n = len(airframes)
-        else:
-            sizes = [a.shape[-1] for a in (to_ned, from_ned) if a.ndim == 2] + \
-                    [yaw.shape[0] for _ in [0] if yaw.ndim == 1]
-            sizes += [np.shape(v)[0] for v in (params_override or {}).values() if np.ndim(v) == 1]
-            n = max(sizes) if sizes else 1
+    if n is None:      # the batch size: from whichever argument is per vehicle
+        sizes = [a.shape[-1] for a in (to_ned, from_ned) if a.ndim == 2]
+        sizes += [yaw.shape[0]] if yaw.ndim == 1 else []
+        sizes += [len(airframes)] if not isinstance(airframes, Airframe) else []
+        sizes += [np.shape(v)[0] for v in (params_override or {}).values() if np.ndim(v) == 1]
+        n = max(sizes, default=1)
     to_ned = np.broadcast_to(to_ned.reshape(3, -1), (3, n))
     from_ned = np.broadcast_to(from_ned.reshape(3, -1), (3, n))
     yaw = np.broadcast_to(yaw, (n,))

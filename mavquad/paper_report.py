@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import os
 
+import numpy as np
+
 from .paper import (CLAIM_S, DURATION_S, GAIN_SETS, MODELS, Experiment, dof_rows,
-                    markdown_table, readings_table, scale_bound_table)
+                    markdown_table, monte_carlo, readings_table, scale_bound_table)
 
 RESULTS_MD = "paper_results.md"
 
@@ -38,6 +40,20 @@ def reproduce(out_dir: str, duration_s: float = DURATION_S, readings: bool = Tru
     parts.append("## A bound that does not depend on the reading\n\n"
                  "Each channel alone on a double integrator, its gains scaled by one common "
                  "factor k (mavquad.paper.best_settling_over_scale):\n\n" + scale_bound_table() + "\n")
+    echo("Monte Carlo: the tuned set on 1000 random airframes (+-20 % mass and inertia)")
+    mc = monte_carlo()
+    from .paper_figures import figure_monte_carlo, require_matplotlib as _plt
+    mc_png = os.path.join(out_dir, "monte_carlo_tuned.png")
+    figure_monte_carlo(_plt(), mc, mc_png)
+    figures.append(mc_png)
+    s = mc["settle_s"]
+    p50, p99, worst = np.percentile(s, [50, 99, 100])
+    parts.append("## Monte Carlo: the tuned set on random airframes\n\n"
+                 f"{len(s)} airframes, mass, I_xx = I_yy and I_zz each uniform within +-20 % of "
+                 "Table 3.1 (seed 1), the firmware believing Table 3.1, standard step, 6 s: worst "
+                 f"settling over the six DOF median {p50:.2f} s, 99th percentile {p99:.2f} s, "
+                 f"maximum {worst:.2f} s; {int(np.sum(~np.isfinite(s)))} unsettled; worst "
+                 f"overshoot {mc['overshoot_pct'].max():.1f} %.\n")
     path = os.path.join(out_dir, RESULTS_MD)
     with open(path, "w") as f:
         f.write("\n".join(parts))

@@ -3,6 +3,7 @@ claim, the published sets under every reading are reported as they fly (they do 
 it), and a missing matplotlib is a clear error."""
 import math
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -80,3 +81,13 @@ def test_reading_independent_bound():
     assert 4.3 < settle_th < 5.0
     # an ideal PD channel (wn = 10 rad/s, damping 0.8) settles fast: the bound can pass
     assert paper.best_settling_over_scale(100.0, 0.0, 16.0)[0] < 0.8
+
+
+def test_monte_carlo_over_random_airframes():
+    mc = paper.monte_carlo(n=24, seed=5, duration_s=5.0)
+    assert mc["scales"].shape == (24, 3)
+    assert np.all(np.abs(mc["scales"] - 1.0) <= 0.2)
+    assert np.all(mc["settle_s"] <= 4.0) and np.all(mc["overshoot_pct"] <= 10.0)
+    # the same draw on a gain set that is not robust does not pass: the test can fail
+    bad = paper.monte_carlo(n=24, seed=5, duration_s=5.0, gains="paper-3.3")
+    assert not np.all(bad["settle_s"] <= 4.0)
