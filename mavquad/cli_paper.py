@@ -17,15 +17,16 @@ def _no_matplotlib(exc) -> click.ClickException:
               help="folder for the PNG figures and the Markdown tables")
 @click.option("--duration", type=click.FloatRange(min=4.5, max=120.0), default=10.0,
               show_default=True, help="vehicle seconds per step run")
-@click.option("--readings/--no-readings", default=True, show_default=True,
-              help="also fly every reading of the published gains (20 s runs)")
-def paper(out_dir, duration, readings):
+@click.option("--quick", is_flag=True,
+              help="only the step experiment: skip the readings of the published gains "
+                   "(20 s runs), the reading-independent bound and the Monte Carlo")
+def paper(out_dir, duration, quick):
     """Rerun the paper's step experiment (Fig. 3.7, 3.8; Tables 3.2, 3.3 and tuned, on
     eq. 36 and eq. 39) and write figures and tables into --out."""
     from .paper_figures import MissingMatplotlib
     from .paper_report import reproduce
     try:
-        done = reproduce(out_dir, duration, readings=readings, echo=click.echo)
+        done = reproduce(out_dir, duration, extras=not quick, echo=click.echo)
     except MissingMatplotlib as e:
         raise _no_matplotlib(e) from None
     for p in done["figures"] + [done["table"]]:

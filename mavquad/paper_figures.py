@@ -41,7 +41,8 @@ def paper_axes(result, i: int) -> dict[str, np.ndarray]:
 SETPOINT = {"x": STEP_TO_NED[0], "y": -STEP_TO_NED[1], "z": -STEP_TO_NED[2], "phi": 0.0,
             "theta": 0.0, "psi": -STEP_YAW_RAD * RAD_TO_DEG}
 LABEL = {"x": "x (north) [m]", "y": "y (west) [m]", "z": "z (up) [m]",
-         "phi": "phi (roll) [deg]", "theta": "theta [deg]", "psi": "psi [deg]"}
+         "phi": "phi (= roll) [deg]", "theta": "theta (= -pitch) [deg]",
+         "psi": "psi (= -yaw) [deg]"}
 
 
 def _panels(plt, exp: Experiment, model: str, keys: tuple[str, ...], title: str, path: str):

@@ -3,8 +3,8 @@ psi) for an airframe, with the batch simulator evaluating a whole population at 
 
 Objective: the worst 2 % settling time over the six degrees of freedom of the objective
 scenarios (by default the standard step -- 1 m N, 1 m E, 1 m up, 30 deg yaw -- on the
-nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constraints, in every scenario: overshoot <= 10 % on each stepped
-degree of freedom, tilt <= a limit, rotors at their limit for at most a given time,
+nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constraints, in
+every scenario: overshoot <= 10 % on each stepped degree of freedom, tilt <= a limit, rotors at their limit for at most a given time,
 no divergence, every degree of freedom settled; and robustness: on the four corners of
 +-20 % mass and inertia (the firmware still believing the nominal airframe) every degree
 of freedom settles within a limit (2.5 s by default, the issue's 4 s with a margin).
@@ -75,8 +75,9 @@ class Scenario:
 
 def default_scenarios(robust_settle_s: float = 2.5) -> list[Scenario]:
     """The standard step on the nominal airframe, on the run's model and on the eq. 39
-    simplified model (objective), and on the four corners of +-20 % mass and inertia (constraint: settle within robust_settle_s; the issue asks for
-    4 s, the default keeps 1.5 s of margin)."""
+    simplified model (objective), and on the four corners of +-20 % mass and inertia
+    (constraint: settle within robust_settle_s; the issue asks for 4 s, the default keeps
+    1.5 s of margin)."""
     to, yaw = STANDARD_STEP
     out = [Scenario("standard step, nominal", to, yaw),
            Scenario("standard step, nominal, eq. 39 model", to, yaw, model="simplified")]

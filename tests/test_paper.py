@@ -56,7 +56,7 @@ def test_every_reading_flies_and_is_labelled():
 
 def test_paper_command_writes_figures_and_table(tmp_path):
     res = CliRunner().invoke(main, ["paper", "--out", str(tmp_path), "--duration", "5",
-                                    "--no-readings"])
+                                    "--quick"])
     assert res.exit_code == 0, res.output
     md = (tmp_path / "paper_results.md").read_text()
     assert "eq. 36" in md and "eq. 39" in md and "| tuned | yaw |" in md
