@@ -5,9 +5,9 @@ Objective: the worst 2 % settling time over the six degrees of freedom of the ob
 scenarios (by default the standard step -- 1 m N, 1 m E, 1 m up, 30 deg yaw -- on the
 nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constraints, in
 every scenario: overshoot <= 10 % on each stepped degree of freedom, tilt <= a limit,
-rotors at their limit for at most a given time, no divergence, every degree of freedom settled; and robustness: on the four corners of
-+-20 % mass and inertia (the firmware still believing the nominal airframe) every degree
-of freedom settles within a limit (2.5 s by default, the issue's 4 s with a margin).
+rotors at their limit for at most a given time, no divergence, every degree of freedom
+settled; and robustness: on the four corners of +-20 % mass and inertia (the firmware
+still believing the nominal airframe) every degree of freedom settles within a limit (2.5 s by default, the issue's 4 s with a margin).
 A candidate that breaks one ranks after every candidate that breaks none (ordered by how
 far it breaks them).
 
