@@ -7,9 +7,9 @@ nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constrain
 every scenario: overshoot <= 10 % on each stepped degree of freedom, tilt <= a limit,
 rotors at their limit for at most a given time, no divergence, every degree of freedom
 settled; and robustness: on the four corners of +-20 % mass and inertia (the firmware
-still believing the nominal airframe) every degree of freedom settles within a limit (2.5 s by default, the issue's 4 s with a margin).
-A candidate that breaks one ranks after every candidate that breaks none (ordered by how
-far it breaks them).
+still believing the nominal airframe) every degree of freedom settles within a limit
+(2.5 s by default, the issue's 4 s with a margin).  A candidate that breaks one ranks
+after every candidate that breaks none (ordered by how far it breaks them).
 
 Search: a cross-entropy method (a (mu, lambda) evolution strategy with a diagonal Gaussian)
 in the logarithm of the gains, from a start set derived from the airframe-independent
