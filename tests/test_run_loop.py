@@ -5,7 +5,6 @@ import socket
 import threading
 import time
 
-import pytest
 from pymavlink import mavutil
 
 from mavquad.runtime import RunLoop

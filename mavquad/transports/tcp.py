@@ -8,7 +8,7 @@ import errno
 import socket
 from typing import Hashable
 
-from mavquad.transports.base import Link, LinkError, Received
+from mavquad.transports.base import Link, Received
 from mavquad.transports.stream import StreamWriter
 from mavquad.transports.udp import _bind_error, _resolve
 from mavquad.transports.url import LinkSpec
