@@ -55,6 +55,17 @@ def plot(log, out_path):
     click.echo(f"wrote {out}")
 
 
+def _command_line(ctx: click.Context) -> str:
+    """The command as typed, rebuilt from the parsed options (those not at their default)."""
+    words = [f"mavquad {ctx.info_name}"]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name)
+        if isinstance(param, click.Option) and value is not None and value != param.default:
+            words.append(f"{param.opts[-1] if param.opts[-1].startswith('--') else param.opts[0]} "
+                         f"{shlex.quote(str(value))}")
+    return " ".join(words)
+
+
 @click.command()
 @click.option("--airframe", "airframe_path", type=click.Path(dir_okay=False), default=None,
               help="a .parm file with FRAME_MASS, FRAME_B, FRAME_D, FRAME_L, FRAME_I*, "
@@ -105,7 +116,7 @@ def tune(airframe_path, seed, generations, population, duration, robust_settle, 
         result = tuning.tune(airframe, seed=seed, generations=generations, population=population,
                              duration_s=duration, scenarios=scenarios, criteria=criteria,
                              model=model, progress=progress)
-    command = "mavquad tune " + " ".join(shlex.quote(a) for a in sys.argv[2:])
+    command = _command_line(click.get_current_context())
     report = write_outputs(result, airframe, scenarios, criteria, duration, model, out_path,
                            report_path, command)
     feasible = result.cost < 1000

@@ -73,7 +73,7 @@ def test_cli_writes_parm_and_report(tmp_path):
     assert values["PSC_I_ZONE"] == PRESETS["tuned"]["PSC_I_ZONE"]
     report = (tmp_path / "g.md").read_text()
     assert "tuned preset (before)" in report and "result (after)" in report
-    assert "mavquad tune" in report
+    assert "`mavquad tune --airframe" in report and "--generations 1 --population 4" in report
 
 
 def test_cli_refuses_a_bad_airframe_file(tmp_path):
