@@ -3,7 +3,8 @@
 - LockstepClock: as fast as possible; vehicle time jumps to each deadline at once.
 - RealTimeClock(speed): vehicle time paced on the monotonic clock at `speed` x real time
   (1.0 = real time). Deadlines are absolute (start + t / speed), so lateness never
-  accumulates into drift; a late tick runs at once and the next ones catch up.
+  accumulates into drift; a late tick runs at once and the next ones catch up
+  (`reanchor()` gives a long lag up instead).
   It records each tick's lateness (wall time woken minus deadline) and counts overruns
   (ticks later than one period).
 The scheduler is the same code with either clock.
@@ -51,6 +52,12 @@ class RealTimeClock:
     def deadline_ns(self, t_us: int) -> float:
         """Wall time [monotonic ns] at which vehicle time t_us is due."""
         return self._wall0_ns + (t_us - self._start_us) * 1000.0 / self.speed
+
+    def reanchor(self, t_us: int) -> None:
+        """Make vehicle time t_us due now: give up a lag instead of sprinting through it
+        (the run loop does this after a stall longer than it is willing to catch up)."""
+        self._wall0_ns = self._mono()
+        self._start_us = t_us
 
     def time_left_s(self, t_us: int) -> float:
         """Wall seconds until vehicle time t_us is due (negative when late)."""

@@ -23,6 +23,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
+from mavquad.clock import RealTimeClock
 from mavquad.transports.base import Link
 
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
@@ -55,27 +56,6 @@ def _tighten_timer_slack() -> None:
         ctypes.CDLL(None).prctl(29, 1000, 0, 0, 0)      # PR_SET_TIMERSLACK = 29, ns
     except (OSError, AttributeError):
         pass
-
-
-class Pacer:
-    """Vehicle time on the wall clock at `speed`: vehicle time t_us is due at monotonic
-    `wall0_ns + (t_us - t0_us) * ns_per_us`. Absolute deadlines, so lateness never
-    accumulates into drift; `reanchor(t_us)` makes t_us due now (a given-up lag)."""
-
-    def __init__(self, speed: float, start_us: int = 0):
-        if not speed > 0:
-            raise ValueError("speed must be positive")
-        self.speed = float(speed)
-        self.ns_per_us = 1000.0 / self.speed
-        self.wall0_ns = time.monotonic_ns()
-        self.t0_us = start_us
-
-    def deadline_ns(self, t_us: int) -> float:
-        return self.wall0_ns + (t_us - self.t0_us) * self.ns_per_us
-
-    def reanchor(self, t_us: int) -> None:
-        self.wall0_ns = time.monotonic_ns()
-        self.t0_us = t_us
 
 
 @dataclass
@@ -136,7 +116,7 @@ class RunLoop:
             if link.link_id != i:
                 raise ValueError("open links with link_id = their index in the list")
         self.tick_us = int(tick_us)
-        self.pacer = Pacer(speed, vehicle.t_us)
+        self.pacer = RealTimeClock(speed, vehicle.t_us, period_us=int(tick_us))
         self.tlog = tlog
         self.housekeeping = housekeeping
         self.stats = RunStats()
@@ -284,7 +264,7 @@ class RunLoop:
         late_max_ns = 0
         while not (self.stop_requested or should_stop()):
             now_ns = mono()
-            deadline_ns = pacer.wall0_ns + (next_tick_us - pacer.t0_us) * pacer.ns_per_us
+            deadline_ns = pacer.deadline_ns(next_tick_us)
             early_ns = deadline_ns - now_ns
             if early_ns > 0 or now_ns - last_poll_ns >= poll_behind_ns:
                 try:
