@@ -20,6 +20,7 @@ from firmware_sim.types import SensorSample
 from .plant import Plant, PlantConfig
 
 DEFAULT_PHYSICS_HZ = 1000
+BATTERY_PERIOD_US = 10_000   # the battery's state changes over minutes: update at 100 Hz
 
 
 class Vehicle:
@@ -33,6 +34,7 @@ class Vehicle:
         self.period_us = period_us(physics_hz)
         self.dt_s = self.period_us / 1e6
         self.battery = battery
+        self._battery_due_us = 0
         self.t_us = 0
         self.motor_command = self.firmware.motor_command
 
@@ -52,8 +54,12 @@ class Vehicle:
     def advance(self) -> None:
         """Second half: the plant flies the command for one period; t moves on."""
         self.plant.step(self.motor_command, self.dt_s)
-        if self.battery is not None:
-            self.battery.step(self.plant.rotor_w, self.dt_s)
+        if self.battery is not None and self.t_us >= self._battery_due_us:
+            # drained at 100 Hz for the 10 ms ahead at this tick's rotor speeds (the
+            # power follows the 400 Hz motor commands; over 10 ms the difference is far
+            # below the pack model's accuracy)
+            self._battery_due_us = self.t_us + BATTERY_PERIOD_US
+            self.battery.step(self.plant.rotor_w, BATTERY_PERIOD_US / 1e6)
         self.t_us += self.period_us
 
     def step(self) -> None:
