@@ -263,7 +263,7 @@ class BatchSim:
             self._check_divergence(plant.state)
         if log_group is None:
             return None
-        return BatchLog(times[:k], states[:k], rotors[:k], att_sp[:k], np.array(self.setpoint))
+        return BatchLog(times[:k], states[:k], rotors[:k], att_sp[:k], np.array(self.setpoint[:4]))
 
     def _check_divergence(self, s) -> None:
         x, y = s[0], s[1]

@@ -16,11 +16,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from firmware_sim import frames
+from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.gains import PRESETS
 
-from firmware_sim.airframe import TABLE_3_1, Airframe
-
-from .batch import BatchStepResult, batch_params, run_steps
+from .batch import BatchLog, BatchSim, BatchStepResult, batch_params, run_steps, wrap_pi
+from .plant import hover_state
 
 STEP_TO_NED = (1.0, 1.0, -11.0)
 STEP_YAW_RAD = math.radians(30.0)
@@ -84,6 +85,36 @@ def fly(specs: list[tuple[str, dict]], model: str, duration_s: float = DURATION_
                      airframes=airframes or [TABLE_3_1] * len(specs))
 
 
+def fly_d_on_error(specs: list[tuple[str, dict]], model: str, duration_s: float = DURATION_S,
+                   airframes: list[Airframe] | None = None, yaw_rad=STEP_YAW_RAD) -> BatchStepResult:
+    """As fly(), with eq. 42's derivative on the error instead of on the measurement, for
+    the stepped channels (x, y, z, psi).  The cascade's D term is kd (reference rate -
+    measured rate); a step's reference rate is its discrete derivative, the step divided by
+    the position period, for the first period (then 0): that is d/dt of the error, kick
+    included, with no change to the cascade.  (roll and pitch, whose setpoints come from
+    eq. 44, keep their derivative on the measurement: that would need a cascade change.)"""
+    n = len(specs)
+    afs = airframes or [TABLE_3_1] * n
+    params = batch_params(n, "tuned", _overrides(specs))
+    sim = BatchSim(afs, params, n=n, model=model)
+    x0, y0, z0 = frames.paper_from_ned(*FROM_NED)
+    x, y, z = frames.paper_from_ned(*STEP_TO_NED)
+    psi = wrap_pi(-np.broadcast_to(np.asarray(yaw_rad, dtype=float), (n,)))
+    sim.start(hover_state(x0, y0, z0), (x, y, z, psi))
+    period_s = 1.0 / float(params["POS_RATE_HZ"][0])
+    kick = tuple(np.full(n, v / period_s) for v in (x - x0, y - y0, z - z0))
+    sim.setpoint = sim.setpoint + kick + (0.0, 0.0, 0.0, psi / period_s)
+    first = sim.run(period_s)
+    sim.setpoint = sim.setpoint[:4]
+    rest = sim.run(duration_s - period_s)
+    log = BatchLog(np.concatenate([first.t_s, rest.t_s]), np.concatenate([first.state, rest.state]),
+                   np.concatenate([first.rotor_w, rest.rotor_w]),
+                   np.concatenate([first.attitude_sp, rest.attitude_sp]), rest.setpoint)
+    to = np.broadcast_to(np.reshape(STEP_TO_NED, (3, 1)), (3, n))
+    return BatchStepResult(log, np.array(to), np.broadcast_to(np.asarray(yaw_rad, float), (n,)).copy(),
+                           sim.diverged.copy(), sim.plant.w_max)
+
+
 # The paper's Simulink model has no motor limit and eq. 44 no tilt limit; the project's
 # are a thrust-to-weight ratio of 2 and 35 deg.  "Near-unlimited": 10 (the parameter
 # table's maximum) in both the plant and the firmware, and 80 deg.
@@ -144,44 +175,53 @@ STEPS = (("with 30 deg yaw", STEP_YAW_RAD), ("position only", 0.0))
 
 def readings_table(duration_s: float = 20.0) -> tuple[str, list[dict]]:
     """Every reading x limits x Tables 3.2/3.3 x step (with and without the yaw step) x
+    derivative (on the measurement, as the cascade has it, or on the error, as eq. 42) x
     both models: worst settling, DOF settled within 4 s, error left at 4 s."""
-    lines = ["| reading | limits | gain set | step | model | worst 2 % settling [s] "
+    lines = ["| reading | limits | D on | gain set | step | model | worst 2 % settling [s] "
              "| DOF settled within 4 s | max error at 4 s (m / deg) | diverged |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|"]
     summary = []
+    specs, labels, afs, yaws = [], [], [], []
+    for step_name, yaw in STEPS:
+        for limits in ("project", "near-unlimited"):
+            for rd in READINGS:
+                for g in ("paper-3.2", "paper-3.3"):
+                    extra = dict(rd.overrides, **(UNLIMITED if limits != "project" else {}))
+                    specs.append((g, extra))
+                    afs.append(UNLIMITED_AIRFRAME if limits != "project" else TABLE_3_1)
+                    labels.append((rd, g, limits, step_name, yaw))
+                    yaws.append(yaw)
     for model in MODELS:
-        specs, labels, afs, yaws = [], [], [], []
-        for step_name, yaw in STEPS:
-            for limits in ("project", "near-unlimited"):
-                for rd in READINGS:
-                    for g in ("paper-3.2", "paper-3.3"):
-                        extra = dict(rd.overrides, **(UNLIMITED if limits != "project" else {}))
-                        specs.append((g, extra))
-                        afs.append(UNLIMITED_AIRFRAME if limits != "project" else TABLE_3_1)
-                        labels.append((rd, g, limits, step_name, yaw))
-                        yaws.append(yaw)
-        r = fly(specs, model, duration_s, afs, np.array(yaws))
-        m = r.metrics()
-        i4 = int(np.searchsorted(r.log.t_s, CLAIM_S))
-        for i, (rd, g, limits, step_name, yaw) in enumerate(labels):
-            settles = [float(m[d].settling_time_s[i]) for d in DOF_NAMES]
-            ok = sum((not math.isnan(x)) and x <= CLAIM_S for x in settles)
-            never = any(math.isnan(x) for x in settles)
-            worst = f"not within {duration_s:g} s" if never else f"{max(settles):.2f}"
-            pos_err = max(abs(float(r.column(c)[i4, i]) - tgt) for c, tgt in
-                          (("north_m", STEP_TO_NED[0]), ("east_m", STEP_TO_NED[1]),
-                           ("down_m", STEP_TO_NED[2])))
-            yaw_err = abs(math.remainder(float(r.column("yaw_rad")[i4, i]) - yaw, 2 * math.pi))
-            ang_err = max(abs(float(r.column("roll_rad")[i4, i])),
-                          abs(float(r.column("pitch_rad")[i4, i])), yaw_err) * RAD_TO_DEG
-            row = dict(reading=rd.key, limits=limits, gains=g, step=step_name, model=model,
-                       worst=worst, ok=ok, pos_err_m=pos_err, ang_err_deg=ang_err,
-                       diverged=bool(r.diverged[i]))
-            summary.append(row)
-            lines.append(f"| {rd.title} | {limits} | {g} | {step_name} | {model} | {worst} | "
-                         f"{ok} / 6 | {_fmt(pos_err, 3, 'nan')} / {_fmt(ang_err, 2, 'nan')} | "
-                         f"{'yes' if row['diverged'] else 'no'} |")
+        for d_on, flyer in (("measurement", fly), ("error", fly_d_on_error)):
+            r = flyer(specs, model, duration_s, afs, np.array(yaws))
+            for i, label in enumerate(labels):
+                row = _reading_row(r, i, label, model, d_on, duration_s)
+                summary.append(row)
+                lines.append(row.pop("line"))
     return "\n".join(lines), summary
+
+
+def _reading_row(r: BatchStepResult, i: int, label, model: str, d_on: str, duration_s: float) -> dict:
+    rd, g, limits, step_name, yaw = label
+    m = r.metrics()
+    i4 = int(np.searchsorted(r.log.t_s, CLAIM_S))
+    settles = [float(m[d].settling_time_s[i]) for d in DOF_NAMES]
+    ok = sum((not math.isnan(x)) and x <= CLAIM_S for x in settles)
+    never = any(math.isnan(x) for x in settles)
+    worst = f"not within {duration_s:g} s" if never else f"{max(settles):.2f}"
+    pos_err = max(abs(float(r.column(c)[i4, i]) - tgt) for c, tgt in
+                  (("north_m", STEP_TO_NED[0]), ("east_m", STEP_TO_NED[1]),
+                   ("down_m", STEP_TO_NED[2])))
+    yaw_err = abs(math.remainder(float(r.column("yaw_rad")[i4, i]) - yaw, 2 * math.pi))
+    ang_err = max(abs(float(r.column("roll_rad")[i4, i])),
+                  abs(float(r.column("pitch_rad")[i4, i])), yaw_err) * RAD_TO_DEG
+    diverged = bool(r.diverged[i])
+    line = (f"| {rd.title} | {limits} | {d_on} | {g} | {step_name} | {model} | {worst} | "
+            f"{ok} / 6 | {_fmt(pos_err, 3, 'nan')} / {_fmt(ang_err, 2, 'nan')} | "
+            f"{'yes' if diverged else 'no'} |")
+    return dict(reading=rd.key, limits=limits, d_on=d_on, gains=g, step=step_name, model=model,
+                worst=worst, ok=ok, pos_err_m=pos_err, ang_err_deg=ang_err, diverged=diverged,
+                line=line)
 
 
 def best_settling_over_scale(p: float, i: float, d: float, t_end_s: float = 200.0) -> tuple[float, float]:

@@ -37,9 +37,10 @@ def reproduce(out_dir: str, duration_s: float = DURATION_S, extras: bool = True,
         echo(f"flying every reading of Tables 3.2 and 3.3 ({readings_duration_s:g} s)")
         table, summary = readings_table(readings_duration_s)
         parts.append("## Readings of the published gains\n\n" + table + "\n")
-        parts.append("## A bound that does not depend on the reading\n\n"
-                     "Each channel alone on a double integrator, its gains scaled by one common "
-                     "factor k (mavquad.paper.best_settling_over_scale):\n\n"
+        parts.append("## A bound over every scale of the gains\n\n"
+                     "Each channel alone on a double integrator, derivative on the measurement, "
+                     "its gains scaled by one common factor k "
+                     "(mavquad.paper.best_settling_over_scale):\n\n"
                      + scale_bound_table() + "\n")
         echo("Monte Carlo: the tuned set on 1000 random airframes (+-20 % mass and inertia)")
         mc = monte_carlo()
