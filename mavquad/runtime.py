@@ -28,6 +28,10 @@ from mavquad.transports.base import Link
 
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
 POLL_BEHIND_S = 0.0005    # while behind, poll sockets at least this often [wall s]
+POLL_PERIOD_US = 4000     # the endpoint's poll() between receptions: 250 Hz of vehicle time
+                          # (streams are <= 50 Hz; a received message is answered at once)
+MIN_WAIT_NS = 30_000      # a tick due sooner than this runs now: a select() sleep costs more
+                          # than it saves (at 40x a tick is 25 us); measured +25 % held speed
 MSG_ID_SETUP_SIGNING = 256
 MSG_ID_RADIO_STATUS = 109
 _LATENESS_BIN_US = 10
@@ -259,6 +263,7 @@ class RunLoop:
         self._poll_endpoint()                 # the first heartbeat goes out at once
         self._flush()
         next_tick_us = vehicle.t_us + tick_us
+        next_poll_us = vehicle.t_us
         ticks = 0
         late_sum_ns = 0
         late_max_ns = 0
@@ -266,9 +271,9 @@ class RunLoop:
             now_ns = mono()
             deadline_ns = pacer.deadline_ns(next_tick_us)
             early_ns = deadline_ns - now_ns
-            if early_ns > 0 or now_ns - last_poll_ns >= poll_behind_ns:
+            if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
                 try:
-                    ready = sel(fds, (), (), early_ns * 1e-9 if early_ns > 0 else 0.0)[0]
+                    ready = sel(fds, (), (), early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0)[0]
                 except InterruptedError:       # a signal: go round, check should_stop
                     ready = ()
                 except (OSError, ValueError):  # an fd closed under us: rebuild the set
@@ -287,7 +292,7 @@ class RunLoop:
                 if last_poll_ns >= next_house_ns:
                     next_house_ns = last_poll_ns + 100_000_000
                     self._housekeeping()
-                if early_ns > 0:
+                if early_ns > MIN_WAIT_NS:
                     continue
                 now_ns = last_poll_ns
             # a tick is due
@@ -307,6 +312,9 @@ class RunLoop:
             step()
             ticks += 1
             next_tick_us += tick_us
+            if vehicle.t_us < next_poll_us:
+                continue
+            next_poll_us = vehicle.t_us + POLL_PERIOD_US
             try:
                 out = poll(vehicle.t_us)
             except Exception as e:
