@@ -19,6 +19,7 @@ from mavquad.battery import BATTERY_PARAMS, Battery, config_from_params
 from mavquad.param_file import ParamFile, ParamFileError, load_params
 from mavquad.plant import Plant, PlantConfig, hover_state
 from mavquad.runtime import RunLoop, RunStats
+from mavquad.sim_params import SIM_PARAMS, bind_plant
 from mavquad.tlog import TlogWriter, tlog_path
 from mavquad.vehicle import Vehicle, cascade_params
 
@@ -30,7 +31,7 @@ class SessionError(RuntimeError):
 def build_params() -> ParamStore:
     """Every parameter table the vehicle has, at its defaults (tuned gains)."""
     store = cascade_params("tuned")
-    for table in (COMMANDER_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS):
+    for table in (COMMANDER_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
         store.add([d for d in table if d.name not in store])
     return store
 
@@ -58,6 +59,7 @@ class Session:
                 raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
         self.rng = np.random.default_rng(seed)
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
+        bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
         self.vehicle = Vehicle(self.params, self.plant, None, battery=self.battery)
         self._land_at_home()
