@@ -22,7 +22,7 @@ def reproduce(out_dir: str, duration_s: float = DURATION_S, extras: bool = True,
     echo(f"flying the standard step for {', '.join(GAIN_SETS)} on both models ({duration_s:g} s)")
     exp = Experiment.run(duration_s)
     figures = write_figures(exp, out_dir)
-    parts = [f"# The paper's step experiment, rerun\n",
+    parts = ["# The paper's step experiment, rerun\n",
              "Standard step from hover at rest 10 m up: 1 m north, 1 m east, 1 m up, 30 deg "
              f"of yaw at t = 0; {duration_s:g} s flown; 2 % band (2 cm / 0.5 deg where "
              f"tighter); the paper claims every degree of freedom settles within {CLAIM_S:g} s.\n"]

@@ -16,14 +16,13 @@ here, at link level: the key applies to the link it arrived on.
 """
 from __future__ import annotations
 
-import gc
 import select
 import sys
 import time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
-from mavquad.clock import RealTimeClock
+from mavquad.clock import RealTimeClock, prepare_realtime
 from mavquad.transports.base import Link
 
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
@@ -48,18 +47,6 @@ class Stepper(Protocol):
     """The vehicle as the loop sees it: `step()` advances one physics tick."""
     t_us: int
     def step(self) -> None: ...
-
-
-def _tighten_timer_slack() -> None:
-    """Ask Linux to wake this thread within 1 us of a select() timeout instead of the
-    default 50 us slack (PR_SET_TIMERSLACK); measured: tick lateness median -50 us."""
-    if not sys.platform.startswith("linux"):
-        return
-    try:
-        import ctypes
-        ctypes.CDLL(None).prctl(29, 1000, 0, 0, 0)      # PR_SET_TIMERSLACK = 29, ns
-    except (OSError, AttributeError):
-        pass
 
 
 @dataclass
@@ -237,11 +224,9 @@ class RunLoop:
         The hot path (one tick) is kept to a clock read, the vehicle step and the endpoint
         poll: at 40x the whole tick budget is 25 us."""
         pacer, vehicle, stats = self.pacer, self.vehicle, self.stats
-        _tighten_timer_slack()
-        # Everything built so far (modules, the dialect's classes, the vehicle) lives for
-        # the whole run: keep it out of the collector's scans (measured: a 5 ms gen-1
-        # pause per few seconds at 1x goes away).
-        gc.freeze()
+        # Timer slack and gc.freeze (measured: a 5 ms gen-1 pause per few seconds at 1x
+        # goes away).
+        prepare_realtime()
         mono = time.monotonic_ns
         sel = select.select
         step = vehicle.step

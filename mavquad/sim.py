@@ -10,7 +10,7 @@ from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.firmware import FixedSetpoint
 from firmware_sim.types import PositionSetpoint
 
-from .clock import LockstepClock, RealTimeClock
+from .clock import LockstepClock, RealTimeClock, prepare_realtime
 from .flight_log import FlightLog
 from .metrics import StepMetrics, step_metrics
 from .plant import PlantConfig, hover_state
@@ -49,6 +49,8 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
     x0, y0, z0 = frames.paper_from_ned(*from_ned)
     vehicle.plant.reset(hover_state(x0, y0, z0), on_ground=False)
     clock = LockstepClock() if speed is None else RealTimeClock(speed, period_us=vehicle.period_us)
+    if speed is not None:
+        prepare_realtime()
     log = FlightLog()
     sched = Scheduler(vehicle, clock)
     sched.every(LOG_RATE_HZ, lambda t: log.record(t, vehicle))

@@ -8,7 +8,9 @@
 Figures: the cost of one physics step (eq. 36 RK4 + rotors), of one position and one
 attitude controller step, the real-time factor of the whole loop at the default rates
 (physics 1000 Hz, attitude 400 Hz, position 50 Hz) as fast as possible (vehicle seconds per
-wall second), and at 1x real time: tick lateness p50/p99/max, drift and CPU use.
+wall second), the batch simulator's vehicle-steps per second at 1,000 vehicles, and at 1x
+real time: tick lateness p50/p99/max, drift and CPU use.  MAVLink figures:
+tools/bench_mavlink.py; the batch alone: tools/bench_batch.py.
 Medians of repeated runs in one process; the machine is shared, so compare ratios.
 """
 from __future__ import annotations
@@ -24,7 +26,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from firmware_sim.firmware import FixedSetpoint  # noqa: E402
 from firmware_sim.types import AttitudeSetpoint, PositionSetpoint  # noqa: E402
-from mavquad.clock import LockstepClock, RealTimeClock  # noqa: E402
+from mavquad.clock import LockstepClock, RealTimeClock, prepare_realtime  # noqa: E402
 from mavquad.plant import hover_state  # noqa: E402
 from mavquad.scheduler import Scheduler  # noqa: E402
 from mavquad.vehicle import build_vehicle  # noqa: E402
@@ -83,6 +85,7 @@ def bench_realtime(seconds: float, speed: float = 1.0) -> dict[str, float]:
     v = new_vehicle()
     clock = RealTimeClock(speed, period_us=v.period_us, history=int(seconds * 1000 * speed) + 10)
     sched = Scheduler(v, clock)
+    prepare_realtime()
     wall0, cpu0 = time.monotonic(), time.process_time()
     sched.run_until(int(seconds * 1e6))
     wall, cpu = time.monotonic() - wall0, time.process_time() - cpu0
@@ -114,6 +117,10 @@ def main() -> None:
     print("== whole loop, default rates (physics 1000 Hz, attitude 400 Hz, position 50 Hz)")
     print(f"  real-time factor as fast as possible (median of 3 x 10 s)   {rtf:8.1f} x")
     print(f"  cost per physics tick incl. firmware                        {1e3 / rtf:8.2f} us")
+    from mavquad.batch import benchmark
+    rate = benchmark(1000, 2.0)
+    print("== batch simulator (numpy, eq. 36, the cascade in array form)")
+    print(f"  1,000 vehicles                                              {rate / 1e6:8.2f} M vehicle-steps/s")
     if not args.skip_realtime:
         print(f"== real time at 1x for {args.realtime_s:g} s")
         for k, val in bench_realtime(args.realtime_s).items():

@@ -150,7 +150,7 @@ class Commands:
         try:
             handler = self._handlers.get(cmd.command)
             outcome = handler(cmd) if handler else Outcome(UNSUPPORTED)
-        except (ValueError, OverflowError) as exc:    # e.g. int(NaN): a bad parameter
+        except (ValueError, OverflowError):    # e.g. int(NaN): a bad parameter
             outcome = Outcome(DENIED, f"command {cmd.command}: bad parameter")
         except Exception as exc:                      # noqa: BLE001 - still one ACK, never silence
             self._ep.handler_errors += 1
