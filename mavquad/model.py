@@ -101,27 +101,44 @@ def rk4_step(f, s, dt, *args):
     state, inputs held over dt.  Works on tuples of floats or of numpy arrays alike.
 
     Why RK4: the model is smooth between control updates (inputs are zero-order held), its
-    fastest closed-loop mode (~30 rad/s attitude, vs 6283 rad/s sampling at 1 kHz) is far
+    fastest closed-loop mode (~40 rad/s attitude, vs 6283 rad/s sampling at 1 kHz) is far
     inside RK4's stability region, and RK4's 4th-order error at dt = 1 ms is far below the
     1 cm / 0.5 deg the tests resolve; an adaptive or implicit method would cost more per
-    step for nothing.  Written out element by element because CPython runs this 30 %
-    faster than zip comprehensions, and this is the hottest code of the real-time loop."""
+    step for nothing.
+
+    Written out element by element (CPython runs this 30 % faster than zip comprehensions;
+    this is the hottest code of the real-time loop), and using two facts of the models:
+    the derivative does not depend on the position (no position-dependent force: the
+    ground is handled by the plant between steps), so the stages carry the start position;
+    and the position's derivative is the velocity (s[3:6]), returned unchanged.  The result
+    is the same, to the bit, as the textbook form (tests/test_model.py)."""
     h2 = 0.5 * dt
     s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10, s11 = s
-    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = f(s, *args)
+    _, _, _, a3, a4, a5, a6, a7, a8, a9, a10, a11 = f(s, *args)
     b0, b1, b2, b3, b4, b5, b6, b7, b8, b9, b10, b11 = f(
-        (s0 + h2 * a0, s1 + h2 * a1, s2 + h2 * a2, s3 + h2 * a3, s4 + h2 * a4, s5 + h2 * a5,
+        (s0, s1, s2, s3 + h2 * a3, s4 + h2 * a4, s5 + h2 * a5,
          s6 + h2 * a6, s7 + h2 * a7, s8 + h2 * a8, s9 + h2 * a9, s10 + h2 * a10, s11 + h2 * a11), *args)
     c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11 = f(
-        (s0 + h2 * b0, s1 + h2 * b1, s2 + h2 * b2, s3 + h2 * b3, s4 + h2 * b4, s5 + h2 * b5,
+        (s0, s1, s2, s3 + h2 * b3, s4 + h2 * b4, s5 + h2 * b5,
          s6 + h2 * b6, s7 + h2 * b7, s8 + h2 * b8, s9 + h2 * b9, s10 + h2 * b10, s11 + h2 * b11), *args)
     d0, d1, d2, d3, d4, d5, d6, d7, d8, d9, d10, d11 = f(
-        (s0 + dt * c0, s1 + dt * c1, s2 + dt * c2, s3 + dt * c3, s4 + dt * c4, s5 + dt * c5,
+        (s0, s1, s2, s3 + dt * c3, s4 + dt * c4, s5 + dt * c5,
          s6 + dt * c6, s7 + dt * c7, s8 + dt * c8, s9 + dt * c9, s10 + dt * c10, s11 + dt * c11), *args)
     h6 = dt / 6.0
-    return (s0 + h6 * (a0 + 2.0 * (b0 + c0) + d0), s1 + h6 * (a1 + 2.0 * (b1 + c1) + d1),
-            s2 + h6 * (a2 + 2.0 * (b2 + c2) + d2), s3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
+    return (s0 + h6 * (s3 + 2.0 * (b0 + c0) + d0), s1 + h6 * (s4 + 2.0 * (b1 + c1) + d1),
+            s2 + h6 * (s5 + 2.0 * (b2 + c2) + d2), s3 + h6 * (a3 + 2.0 * (b3 + c3) + d3),
             s4 + h6 * (a4 + 2.0 * (b4 + c4) + d4), s5 + h6 * (a5 + 2.0 * (b5 + c5) + d5),
             s6 + h6 * (a6 + 2.0 * (b6 + c6) + d6), s7 + h6 * (a7 + 2.0 * (b7 + c7) + d7),
             s8 + h6 * (a8 + 2.0 * (b8 + c8) + d8), s9 + h6 * (a9 + 2.0 * (b9 + c9) + d9),
             s10 + h6 * (a10 + 2.0 * (b10 + c10) + d10), s11 + h6 * (a11 + 2.0 * (b11 + c11) + d11))
+
+
+def rk4_textbook(f, s, dt, *args):
+    """The textbook RK4 on any state tuple: the reference rk4_step is tested against."""
+    h2 = 0.5 * dt
+    k1 = f(s, *args)
+    k2 = f(tuple([a + h2 * b for a, b in zip(s, k1)]), *args)
+    k3 = f(tuple([a + h2 * b for a, b in zip(s, k2)]), *args)
+    k4 = f(tuple([a + dt * b for a, b in zip(s, k3)]), *args)
+    h6 = dt / 6.0
+    return tuple([a + h6 * (b1 + 2.0 * (b2 + b3) + b4) for a, b1, b2, b3, b4 in zip(s, k1, k2, k3, k4)])

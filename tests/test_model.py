@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from mavquad.model import (constants_from_airframe, derivatives_full, derivatives_simplified,
-                           rk4_step, rotor_inputs)
+                           rk4_step, rk4_textbook, rotor_inputs)
 
 C = constants_from_airframe(TABLE_3_1)
 HOVER_W = math.sqrt(TABLE_3_1.hover_w_sq)
@@ -140,16 +140,30 @@ def test_full_and_simplified_agree_near_hover():
 
 
 def test_rk4_is_fourth_order():
+    # a model-shaped system: positions integrate velocities, v' = k v (exact: exponentials)
     def f(s, k, xp):
-        return tuple(k * v for v in s)
+        return (s[3], s[4], s[5]) + tuple(k * v for v in s[3:])
     s0 = tuple([1.0] * 12)
     errs = []
     for n in (10, 20):
         s = s0
         for _ in range(n):
             s = rk4_step(f, s, 1.0 / n, -2.0, math)
-        errs.append(abs(s[0] - math.exp(-2.0)))
-    assert 14 < errs[0] / errs[1] < 18     # halving the step cuts the error 16 x
+        errs.append((abs(s[3] - math.exp(-2.0)), abs(s[0] - (1.0 + (math.exp(-2.0) - 1.0) / -2.0))))
+    for e1, e2 in zip(*errs):
+        assert 14 < e1 / e2 < 18     # halving the step cuts the error 16 x
+
+
+@settings(max_examples=40)
+@given(angles, angles, st.floats(-3, 3), rates, rates, rates, speeds, speeds, speeds, speeds)
+def test_rk4_step_equals_the_textbook_form_to_the_bit(ph, th, ps, wx, wy, wz, w1, w2, w3, w4):
+    af = Airframe(rotor_inertia_kg_m2=3e-5, kd_x_n_s_m=0.1, kd_y_n_s_m=0.2, kd_z_n_s_m=0.3)
+    c = constants_from_airframe(af)
+    s = (1.5, -2.0, 7.0, 0.5, -1.0, 0.3, ph, th, ps, wx, wy, wz)
+    u = rotor_inputs(w1, w2, w3, w4, c)
+    for f in (derivatives_full, derivatives_simplified):
+        assert rk4_step(f, s, 0.001, u, c, (0.3, 0.0, -0.1), math) == \
+            rk4_textbook(f, s, 0.001, u, c, (0.3, 0.0, -0.1), math)
 
 
 def test_same_formula_runs_on_arrays():
