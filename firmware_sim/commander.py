@@ -17,24 +17,26 @@ from typing import Callable
 
 from . import frames
 from .airframe import GRAVITY_M_S2
+from .auto_mode import AutoMode
 from .commander_api import MODES, VehicleStatus
 from .commander_params import COMMANDER_PARAMS
 from .commander_status import vehicle_status
 from .flight_modes import FlightModes
 from .guided import GuidedMode, GuidedTarget
 from .land_detector import LandDetector
+from .mission import MissionStore
 from .params import ParamStore
 from .trajectory import Trajectory, YawSlew
 from .types import AttitudeSetpoint, PositionSetpoint, SensorSample
 
 # MAVLink severities, for pop_messages()
 SEV_CRITICAL, SEV_WARNING, SEV_NOTICE, SEV_INFO = 2, 4, 5, 6
-NOT_ARMABLE = ("RTL", "LAND", "AUTO")
+NOT_ARMABLE = ("RTL", "LAND")
 MAX_TAKEOFF_ALT_M = 1000.0
 MAX_MESSAGES = 32
 
 
-class Commander(GuidedMode, FlightModes):
+class Commander(GuidedMode, FlightModes, AutoMode):
     def __init__(self, params: ParamStore, home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
                  firmware=None, on_reboot: Callable[[], None] | None = None,
                  initial_mode: str = "STABILIZE"):
@@ -58,6 +60,7 @@ class Commander(GuidedMode, FlightModes):
         self.yaw = YawSlew()
         self.guided = GuidedTarget()
         self._messages: list[tuple[int, str]] = []
+        self.mission = MissionStore()            # kept across reboots (as the parameters)
         self._configure_land_detector()
         params.subscribe(lambda name, _v: name.startswith("LAND_DET") and self._configure_land_detector())
         self._boot()
@@ -106,6 +109,7 @@ class Commander(GuidedMode, FlightModes):
         self.guided.clear_to_hold()
         self.guided.t_us = -(1 << 62)
         self.land_detector.reset(landed=True)
+        self._auto_reset()
 
     def _configure_land_detector(self) -> None:
         p = self.params
@@ -214,7 +218,7 @@ class Commander(GuidedMode, FlightModes):
         if self.flying or not self.land_detector.landed:
             self._idle_since_us = None
             return False
-        if self.mode == "LAND" or (self.mode == "RTL"):
+        if self.mode == "LAND" or (self.mode == "RTL") or self._auto_landed_done():
             since = max(self._touchdown_us, self._arm_us)
             if t - since >= p["LAND_DISARM_S"] * 1e6:
                 self._disarm("Disarmed: landed")
@@ -248,6 +252,8 @@ class Commander(GuidedMode, FlightModes):
             return f"mode {self.mode} is not armable"
         if not self.land_detector.landed:
             return "not landed"
+        if self.mode == "AUTO" and self._auto_check():
+            return self._auto_check()
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(e.phi_rad) * math.cos(e.theta_rad)))))
         if tilt > p["ARM_TILT_DEG"]:
             return f"tilted {tilt:.0f} deg (max {p['ARM_TILT_DEG']:.0f})"
@@ -315,8 +321,8 @@ class Commander(GuidedMode, FlightModes):
             return f"unknown mode {mode}"
         if mode == self.mode:
             return None
-        if mode == "AUTO":
-            return "AUTO: no mission"
+        if mode == "AUTO" and self._auto_check():
+            return self._auto_check()
         if (mode == "STABILIZE" and self.armed and not self.land_detector.landed and not self._sticks_fresh()):
             return "STABILIZE needs manual control input"
         self._enter_mode(mode)
@@ -327,6 +333,8 @@ class Commander(GuidedMode, FlightModes):
         arming, keep a GUIDED target sent just before (the client streams it anyway)."""
         if mode == self.mode and not force:
             return
+        if self.mode == "AUTO" and mode != "AUTO":
+            self._auto_leave()
         self.mode = mode
         s = self._sample
         self.flying = self.armed and s is not None and not self.land_detector.landed
@@ -355,6 +363,8 @@ class Commander(GuidedMode, FlightModes):
             alt = self.params["RTL_ALT_M"]
             self.rtl_z = est.z_m if alt <= 0.0 else max(est.z_m, self.home_pos[2] + alt)
             self.land_xy = (self.home_pos[0], self.home_pos[1])
+        elif mode == "AUTO":
+            self._auto_enter()
         elif mode == "ALT_HOLD":
             pos = getattr(getattr(self.firmware, "cascade", None), "position", None)
             if pos is not None:      # the held x/y integrators would tilt the sticks' zero
@@ -436,5 +446,5 @@ class Commander(GuidedMode, FlightModes):
 
 
 _RUNNERS = {"STABILIZE": "_run_stabilize", "ALT_HOLD": "_run_alt_hold", "LOITER": "_run_loiter",
-            "POSHOLD": "_run_loiter", "GUIDED": "_run_guided", "AUTO": "_run_brake",
+            "POSHOLD": "_run_loiter", "GUIDED": "_run_guided", "AUTO": "_run_auto",
             "RTL": "_run_rtl", "LAND": "_run_land", "BRAKE": "_run_brake"}

@@ -40,9 +40,11 @@ def test_mission_upload_and_clear():
     rig = Rig()
     rig.send(rig.gcs.mav.mission_count_encode(1, 1, 0, 0))
     assert of_type(rig.poll(), "MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
-    rig.send(rig.gcs.mav.mission_count_encode(1, 1, 3, 0))
+    rig.send(rig.gcs.mav.mission_count_encode(1, 1, 3, 0))      # an upload starts (test_mission_*)
+    assert of_type(rig.poll(), "MISSION_REQUEST_INT")[0].seq == 0
+    rig.send(rig.gcs.mav.mission_count_encode(1, 1, 60000, 0))
     out = rig.poll()
-    assert of_type(out, "MISSION_ACK")[0].type == mavlink.MAV_MISSION_UNSUPPORTED
+    assert of_type(out, "MISSION_ACK")[0].type == mavlink.MAV_MISSION_NO_SPACE
     assert of_type(out, "STATUSTEXT") and not of_type(out, "MISSION_REQUEST_INT")
     rig.send(rig.gcs.mav.mission_clear_all_encode(1, 1, mavlink.MAV_MISSION_TYPE_ALL))
     ack = of_type(rig.poll(), "MISSION_ACK")[0]

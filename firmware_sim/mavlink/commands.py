@@ -123,6 +123,7 @@ class Commands:
             R.MAV_CMD_NAV_LAND: lambda c: _commander(self._ep.commander.land()),
             R.MAV_CMD_NAV_RETURN_TO_LAUNCH: lambda c: _commander(self._ep.commander.return_to_launch()),
             R.MAV_CMD_MISSION_START: lambda c: self._ep.missions.start(c.p1, c.p2),
+            R.MAV_CMD_DO_SET_MISSION_CURRENT: lambda c: self._ep.missions.set_current_command(c.p1, c.p2),
             R.MAV_CMD_DO_SET_MODE: self._set_mode,
             R.MAV_CMD_DO_SET_STANDARD_MODE: self._set_standard_mode,
             R.MAV_CMD_DO_REPOSITION: self._reposition,

@@ -66,7 +66,7 @@ class MavlinkEndpoint:
         self.outbox = Outbox()
         self.streams = StreamScheduler(params)
         self.param_protocol = ParamProtocol(params, profile, self.outbox)
-        self.missions = Missions(self.outbox)
+        self.missions = Missions(self.outbox, commander, profile)
         self.commands = Commands(self, save_params=save_params, load_params=load_params)
         self.setpoints = Setpoints(commander, self.outbox)
         self._setup_signing = setup_signing
@@ -180,9 +180,10 @@ class MavlinkEndpoint:
                 if msg is not None:
                     out.append((msg, None))
         out.extend(self.param_protocol.poll(now_us))
+        out.extend(self.missions.poll(now_us))
         out.extend(self.outbox.take())            # STATUSTEXTs queued while building
         self._next_wake_us = min(self.streams.next_wake_us, self._next_state_check_us,
-                                 self.param_protocol.next_wake_us(now_us))
+                                 self.param_protocol.next_wake_us(now_us), self.missions.next_wake_us)
         return out
 
     def _check_state(self, now_us: int, out: list):

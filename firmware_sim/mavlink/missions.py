@@ -1,25 +1,46 @@
-"""The mission protocol, minimal until the missions issue: the vehicle holds no mission,
-fence or rally points, and says so promptly so no client waits for a timeout.
+"""The mission protocol for mission_type MISSION, FENCE and RALLY (firmware_sim/mission.py
+holds the items; AUTO flies them).
 
-- MISSION_REQUEST_LIST (any mission_type; QGC downloads mission, fence and rally on
-  connect): MISSION_COUNT 0 of that type.
-- MISSION_COUNT 0 and MISSION_CLEAR_ALL: MISSION_ACK ACCEPTED (an empty store is cleared).
-  MISSION_COUNT > 0: MISSION_ACK UNSUPPORTED plus a STATUSTEXT.
-- MISSION_REQUEST(_INT) for an item: MISSION_ACK INVALID_SEQUENCE (there are none).
-- MISSION_SET_CURRENT: MISSION_CURRENT (nothing to select).
-- MISSION_START: DENIED, "no mission".
+- Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each seq in turn -> MISSION_ITEM_INT (or
+  MISSION_ITEM) -> MISSION_ACK.  A request unanswered for REQUEST_TIMEOUT_US (vehicle time)
+  is sent again, REQUEST_RETRIES times, then the upload is cancelled (OPERATION_CANCELLED).
+  A duplicate of an item already taken is ignored; an item ahead of the one requested gets
+  INVALID_SEQUENCE and the request stands.  The store changes only when the last item is in
+  (a broken upload leaves the old mission).  The last item again after the final ACK (the
+  client missed it) is answered with the ACK again.
+- Refusals, each with a STATUSTEXT: NO_SPACE (count above the store's size), UNSUPPORTED
+  (a command AUTO cannot fly, or an unknown mission_type), UNSUPPORTED_FRAME, INVALID_PARAM*
+  (bad position, time, jump target), DENIED (another client's upload is in progress, or the
+  mission would change while AUTO flies it).
+- Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT / MISSION_REQUEST
+  for a seq -> MISSION_ITEM_INT / MISSION_ITEM; a seq that does not exist: INVALID_SEQUENCE.
+- MISSION_CLEAR_ALL (a type, or ALL), MISSION_SET_CURRENT and MAV_CMD_DO_SET_MISSION_CURRENT.
+- MISSION_CURRENT (stream: seq, total, mission_state, mission_mode) and MISSION_ITEM_REACHED
+  (when AUTO reaches an item), from poll().
 
-The seam for the missions issue: replace this class; the endpoint only calls
-`handle(msg, sender, now_us)`, `mission_current(status)` (the MISSION_CURRENT stream),
-`start(first, last)` (MAV_CMD_MISSION_START) and reads `MESSAGE_TYPES`.
+The endpoint calls `handle(msg, sender, now_us)`, `poll(now_us)`, `next_wake_us`,
+`mission_current(status)`, `start(first, last)` and `set_current_command(seq, reset)`.
 """
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from .outbox import SEVERITY_WARNING, Outbox
+from ..mission import MAX_ITEMS, MISSION, TYPES, MissionStore, check_item, item_from_message
+from .outbox import SEVERITY_INFO, SEVERITY_WARNING, Outbox
 
 UINT16_MAX = 0xFFFF
+REQUEST_TIMEOUT_US = 500_000
+REQUEST_RETRIES = 5
+NEVER = 2 ** 62
+M = mavlink
+
+
+class _Upload:
+    def __init__(self, sender, mission_type: int, count: int, now_us: int):
+        self.sender, self.mission_type, self.count = sender, mission_type, count
+        self.items: list = []
+        self.sent_us = now_us
+        self.retries = 0
 
 
 class Missions:
@@ -28,37 +49,199 @@ class Missions:
         "MISSION_REQUEST", "MISSION_SET_CURRENT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK",
     })
 
-    def __init__(self, outbox: Outbox):
+    def __init__(self, outbox: Outbox, commander=None, profile: str = "ardupilot"):
         self._outbox = outbox
+        self._commander = commander
+        store = getattr(commander, "mission", None)
+        self.store: MissionStore = store if isinstance(store, MissionStore) else MissionStore()
+        self.store.home_at_0 = profile == "ardupilot"
+        self._upload: _Upload | None = None
+        self._done: tuple | None = None          # (sender, type, count) of the last upload
+        self._now_us = 0
 
+    # --- helpers ---------------------------------------------------------------------
     def _ack(self, sender, result: int, mission_type: int) -> None:
-        self._outbox.add(mavlink.MAVLink_mission_ack_message(
-            sender.sysid, sender.compid, result, mission_type), sender.peer)
+        self._outbox.add(M.MAVLink_mission_ack_message(sender.sysid, sender.compid, result, mission_type),
+                         sender.peer)
 
+    def _refuse(self, sender, result: int, mission_type: int, reason: str) -> None:
+        self._ack(sender, result, mission_type)
+        self._outbox.statustext(reason, SEVERITY_WARNING, now_us=self._now_us)
+
+    def _flying_auto(self) -> bool:
+        c = self._commander
+        return bool(getattr(c, "armed", False)) and getattr(c, "mode", None) == "AUTO"
+
+    def _request(self, up: _Upload) -> None:
+        s = up.sender
+        self._outbox.add(M.MAVLink_mission_request_int_message(
+            s.sysid, s.compid, len(up.items), up.mission_type), s.peer)
+        up.sent_us = self._now_us
+
+    # --- messages --------------------------------------------------------------------
     def handle(self, msg, sender, now_us: int) -> None:
+        self._now_us = now_us
         kind = msg.get_type()
-        mission_type = getattr(msg, "mission_type", mavlink.MAV_MISSION_TYPE_MISSION)
-        if kind == "MISSION_REQUEST_LIST":
-            self._outbox.add(mavlink.MAVLink_mission_count_message(
-                sender.sysid, sender.compid, 0, mission_type), sender.peer)
-        elif kind == "MISSION_COUNT":
-            if msg.count == 0:
-                self._ack(sender, mavlink.MAV_MISSION_ACCEPTED, mission_type)
-            else:
-                self._ack(sender, mavlink.MAV_MISSION_UNSUPPORTED, mission_type)
-                self._outbox.statustext("mission upload not supported yet", SEVERITY_WARNING,
-                                        now_us=now_us)
-        elif kind == "MISSION_CLEAR_ALL":
-            self._ack(sender, mavlink.MAV_MISSION_ACCEPTED, mission_type)
-        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
-            self._ack(sender, mavlink.MAV_MISSION_INVALID_SEQUENCE, mission_type)
-        elif kind == "MISSION_SET_CURRENT":
+        mission_type = getattr(msg, "mission_type", MISSION)
+        if kind == "MISSION_SET_CURRENT":
+            reason = self._set_current(msg.seq)
+            if reason:
+                self._outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
             self._outbox.add(self.mission_current(None), sender.peer)
-        # MISSION_ITEM(_INT) outside an upload and a client's MISSION_ACK: nothing to answer
+            return
+        if kind == "MISSION_ACK":
+            return                                   # the end of a download: nothing to do
+        if mission_type not in TYPES and not (kind == "MISSION_CLEAR_ALL"
+                                              and mission_type == M.MAV_MISSION_TYPE_ALL):
+            self._refuse(sender, M.MAV_MISSION_UNSUPPORTED, mission_type,
+                         f"mission type {mission_type} not supported")
+            return
+        if kind == "MISSION_REQUEST_LIST":
+            self._outbox.add(M.MAVLink_mission_count_message(
+                sender.sysid, sender.compid, len(self.store.items[mission_type]), mission_type), sender.peer)
+        elif kind == "MISSION_COUNT":
+            self._on_count(msg, sender, mission_type)
+        elif kind == "MISSION_CLEAR_ALL":
+            if mission_type in (MISSION, M.MAV_MISSION_TYPE_ALL) and self._flying_auto():
+                self._refuse(sender, M.MAV_MISSION_DENIED, mission_type, "mission clear denied: flying AUTO")
+                return
+            self.store.clear(mission_type)
+            self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+        elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+            self._send_item(msg.seq, sender, mission_type, as_int=kind == "MISSION_REQUEST_INT")
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            self._on_item(msg, sender, mission_type)
 
-    def mission_current(self, status) -> mavlink.MAVLink_mission_current_message:
-        return mavlink.MAVLink_mission_current_message(0, UINT16_MAX, mavlink.MISSION_STATE_NO_MISSION, 0)
+    def _on_count(self, msg, sender, mission_type: int) -> None:
+        up = self._upload
+        if up is not None and up.sender[1:] != sender[1:]:
+            self._refuse(sender, M.MAV_MISSION_DENIED, mission_type, "mission upload denied: another one in progress")
+            return
+        self._upload = None
+        if msg.count > MAX_ITEMS[mission_type]:
+            self._refuse(sender, M.MAV_MISSION_NO_SPACE, mission_type,
+                         f"mission too long: {msg.count} items, room for {MAX_ITEMS[mission_type]}")
+            return
+        if mission_type == MISSION and self._flying_auto():
+            self._refuse(sender, M.MAV_MISSION_DENIED, mission_type, "mission upload denied: flying AUTO")
+            return
+        if msg.count == 0:
+            self.store.clear(mission_type)
+            self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+            return
+        self._done = None
+        self._upload = _Upload(sender, mission_type, msg.count, self._now_us)
+        self._request(self._upload)
+
+    def _on_item(self, msg, sender, mission_type: int) -> None:
+        up = self._upload
+        if up is None or up.sender[1:] != sender[1:] or up.mission_type != mission_type:
+            done = self._done
+            if done is not None and done[0][1:] == sender[1:] and done[1] == mission_type and msg.seq == done[2] - 1:
+                self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)      # the final ACK was lost
+            return
+        expected = len(up.items)
+        if msg.seq < expected:
+            return                                   # a duplicate: already taken
+        if msg.seq > expected:
+            self._refuse(sender, M.MAV_MISSION_INVALID_SEQUENCE, mission_type,
+                         f"mission item {msg.seq} out of order: expected {expected}")
+            return
+        item = item_from_message(msg)
+        result, reason = check_item(item, mission_type, msg.seq, up.count)
+        if result != M.MAV_MISSION_ACCEPTED:
+            self._upload = None
+            self._refuse(sender, result, mission_type, reason)
+            return
+        up.items.append(item)
+        up.retries = 0
+        if len(up.items) < up.count:
+            self._request(up)
+            return
+        self._upload = None
+        self.store.replace(mission_type, up.items)
+        self._done = (sender, mission_type, up.count)
+        self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+        what = {MISSION: "mission", 1: "fence", 2: "rally"}[mission_type]
+        self._outbox.statustext(f"{what}: {up.count} items received", SEVERITY_INFO, now_us=self._now_us)
+
+    def _send_item(self, seq: int, sender, mission_type: int, as_int: bool) -> None:
+        items = self.store.items[mission_type]
+        if not 0 <= seq < len(items):
+            self._refuse(sender, M.MAV_MISSION_INVALID_SEQUENCE, mission_type, f"mission item {seq} does not exist")
+            return
+        it = items[seq]
+        current = 1 if (mission_type == MISSION and seq == self.store.current) else 0
+        if as_int:
+            x, y = it.x, it.y
+            if it.frame == M.MAV_FRAME_LOCAL_NED:
+                x, y = round(x * 1e4), round(y * 1e4)
+            elif it.frame in (0, 3, 5, 6, 10, 11):
+                x, y = round(x * 1e7), round(y * 1e7)
+            else:
+                x, y = round(x), round(y)
+            msg = M.MAVLink_mission_item_int_message(
+                sender.sysid, sender.compid, seq, it.frame, it.command, current, it.autocontinue,
+                it.p1, it.p2, it.p3, it.p4, int(x), int(y), it.z, mission_type)
+        else:
+            msg = M.MAVLink_mission_item_message(
+                sender.sysid, sender.compid, seq, it.frame, it.command, current, it.autocontinue,
+                it.p1, it.p2, it.p3, it.p4, it.x, it.y, it.z, mission_type)
+        self._outbox.add(msg, sender.peer)
+
+    # --- current item, start -----------------------------------------------------------
+    def _set_current(self, seq: int) -> str | None:
+        fn = getattr(self._commander, "mission_set_current", None)
+        return fn(seq) if fn is not None else self.store.set_current(seq)
+
+    def set_current_command(self, seq: float, reset: float):
+        """MAV_CMD_DO_SET_MISSION_CURRENT: param1 seq (-1: keep), param2 1 = reset jumps."""
+        from .commands import ACCEPTED, DENIED, Outcome
+        if seq != seq or seq < 0:
+            seq = self.store.current
+        reason = self._set_current(int(seq))
+        if reason is None and reset == 1:
+            fn = getattr(self._commander, "mission_reset_jumps", None)
+            if fn is not None:
+                fn()
+        return Outcome(ACCEPTED) if reason is None else Outcome(DENIED, reason)
 
     def start(self, first: float, last: float):
-        from .commands import DENIED, Outcome      # late: commands imports the endpoint's parts
-        return Outcome(DENIED, "no mission loaded")
+        from .commands import ACCEPTED, DENIED, REJECTED, Outcome
+        fn = getattr(self._commander, "mission_start", None)
+        if not self.store.flyable():
+            return Outcome(DENIED, "no mission loaded")
+        if fn is None:
+            return Outcome(DENIED, "missions not supported by this vehicle")
+        reason = fn(int(first) if first == first and first > 0 else None)
+        return Outcome(ACCEPTED) if reason is None else Outcome(REJECTED, reason)
+
+    # --- telemetry --------------------------------------------------------------------
+    def mission_current(self, status) -> mavlink.MAVLink_mission_current_message:
+        s = self.store
+        if not s.flyable():
+            return M.MAVLink_mission_current_message(0, UINT16_MAX, M.MISSION_STATE_NO_MISSION, 0)
+        mode = getattr(self._commander, "mode", None)
+        in_mission = 1 if mode == "AUTO" else 2
+        return M.MAVLink_mission_current_message(min(s.current, len(s.mission) - 1), len(s.mission),
+                                                 s.state, in_mission)
+
+    @property
+    def next_wake_us(self) -> int:
+        up = self._upload
+        return NEVER if up is None else up.sent_us + REQUEST_TIMEOUT_US
+
+    def poll(self, now_us: int) -> list:
+        """MISSION_ITEM_REACHED for every item AUTO reached; re-requests of a stalled upload."""
+        self._now_us = now_us
+        out = [(M.MAVLink_mission_item_reached_message(seq), None) for seq in self.store.pop_reached()]
+        up = self._upload
+        if up is not None and now_us - up.sent_us >= REQUEST_TIMEOUT_US:
+            if up.retries >= REQUEST_RETRIES:
+                self._upload = None
+                self._refuse(up.sender, M.MAV_MISSION_OPERATION_CANCELLED, up.mission_type,
+                             f"mission upload timed out waiting for item {len(up.items)}")
+            else:
+                up.retries += 1
+                self._request(up)
+        return out
