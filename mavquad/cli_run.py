@@ -75,12 +75,14 @@ def _open_links(urls, sysid: int):
               show_default=True, metavar="LAT,LON,ALT_M", help="home position (AMSL altitude)")
 @click.option("--params", "params_path", type=click.Path(dir_okay=False), default=None,
               help="parameter file (.parm): loaded at start, saved on change")
+@click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="mission to load at start: QGC WPL 110 text or a QGC .plan file")
 @click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, seed, log_dir, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -107,7 +109,8 @@ def run(links, speed, sysid, profile, home_text, params_path, seed, log_dir, sta
         from mavquad.session import Session, SessionError
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
-                              params_path=params_path, seed=seed, log_dir=log_dir)
+                              params_path=params_path, seed=seed, log_dir=log_dir,
+                              mission_path=mission_path)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():

@@ -5,6 +5,7 @@ sockets closed).
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -15,6 +16,7 @@ from firmware_sim.commander_params import COMMANDER_PARAMS
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.params import ParamStore
+from mavquad.mission_file import MissionFileError, load_mission_file
 from mavquad.battery import BATTERY_PARAMS, Battery, config_from_params
 from mavquad.param_file import ParamFile, ParamFileError, load_params
 from mavquad.plant import Plant, PlantConfig, hover_state
@@ -39,7 +41,7 @@ def build_params() -> ParamStore:
 class Session:
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=(47.397742, 8.545594, 488.0), params_path=None, seed: int = 0,
-                 log_dir=None, log=None):
+                 log_dir=None, log=None, mission_path=None):
         self.links = links
         self.home = home
         self.warnings: list[str] = []
@@ -68,12 +70,42 @@ class Session:
         self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
                                         save_params=self._save_params if params_path else None,
                                         load_params=self._load_params if params_path else None)
+        self._init_mission(params_path, mission_path)
         self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log)
         self.speed = speed
         self.sysid = sysid
         self.profile = profile
+
+    def _init_mission(self, params_path, mission_path) -> None:
+        """--mission FILE, else the mission kept beside the --params file (FILE.mission)."""
+        store = self.commander.mission
+        self.mission_store_path = f"{params_path}.mission" if params_path else None
+        self._mission_saved = store.version
+        try:
+            if mission_path:
+                n = load_mission_file(store, mission_path)
+                self.warnings.append(f"mission {mission_path}: {n} items")
+            elif self.mission_store_path and os.path.exists(self.mission_store_path):
+                load_mission_file(store, self.mission_store_path)
+                self._mission_saved = store.version
+        except MissionFileError as e:
+            if mission_path:
+                raise SessionError(str(e)) from None
+            self.warnings.append(f"stored mission not loaded: {e}")
+        self.commander._auto_reset()
+
+    def _save_mission(self) -> None:
+        store = self.commander.mission
+        if self.mission_store_path is None or store.version == self._mission_saved:
+            return
+        try:
+            store.save_wpl(self.mission_store_path)
+            self._mission_saved = store.version
+        except OSError as e:
+            self.warnings.append(f"cannot save the mission: {e.strerror or e}")
+            self._mission_saved = store.version
 
     def _land_at_home(self) -> None:
         """Landed, level, rotors stopped, at the origin (and the battery full again)."""
@@ -101,6 +133,7 @@ class Session:
         return warnings[0] if warnings else None
 
     def _housekeeping(self) -> None:
+        self._save_mission()
         if self.param_file is not None:
             try:
                 self.param_file.maybe_save(time.monotonic())
@@ -127,6 +160,7 @@ class Session:
     def close(self) -> None:
         """Save parameters, close the log and the sockets (each step even if one fails)."""
         try:
+            self._save_mission()
             if self.param_file is not None:
                 self.param_file.close()
         finally:
