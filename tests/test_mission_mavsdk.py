@@ -1,0 +1,143 @@
+"""Black-box: MAVSDK (4.x native binding) flies a mission against `mavquad run`: upload
+a 4-waypoint square at 10 m, arm, start_mission (the vehicle takes off by itself, PX4's
+flow), follow the progress to the end, RTL, disarmed within 1 m of home.  A pymavlink
+observer on a second link records MISSION_ITEM_REACHED and the position."""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from pymavlink import mavutil
+
+from mavquad.run_process import RunProcess, free_udp_port
+
+pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
+                                reason="mavsdk is not installed")
+mavlink = mavutil.mavlink
+HOME = (47.397742, 8.545594, 488.0)
+
+SESSION = r'''
+import json, math, sys, time
+from mavsdk import Mavsdk, Configuration, ComponentType
+from mavsdk.plugins.action import Action
+from mavsdk.plugins.telemetry import Telemetry
+from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
+
+def say(**kw):
+    print(json.dumps(kw), flush=True)
+
+def until(pred, timeout):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            v = pred()
+        except Exception:
+            v = None
+        if v:
+            return v
+        time.sleep(0.05)
+    return None
+
+lat0, lon0 = float(sys.argv[2]), float(sys.argv[3])
+sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+sdk.add_any_connection(sys.argv[1])
+system = sdk.first_autopilot(20.0)
+say(step="autopilot", ok=system is not None)
+tel, act, mis = Telemetry(system), Action(system), Mission(system)
+say(step="health_all_ok", ok=bool(until(tel.health_all_ok, 30)))
+dlat, dlon = 15.0 / 111320.0, 15.0 / (111320.0 * math.cos(math.radians(lat0)))
+square = [(dlat, 0.0), (dlat, dlon), (0.0, dlon), (0.0, 0.0)]
+items = [MissionItem(latitude_deg=lat0 + a, longitude_deg=lon0 + b, relative_altitude_m=10.0,
+                     speed_m_s=5.0, is_fly_through=False, acceptance_radius_m=1.0)
+         for a, b in square]
+mis.set_return_to_launch_after_mission(False)
+mis.upload_mission(MissionPlan(items))
+say(step="uploaded", ok=True)
+act.arm()
+say(step="armed", ok=bool(until(tel.armed, 10)))
+mis.start_mission()
+progress = []
+def finished():
+    p = mis.mission_progress()
+    if not progress or progress[-1] != [p.current, p.total]:
+        progress.append([p.current, p.total])
+    return mis.is_mission_finished()
+say(step="finished", ok=bool(until(finished, 150)), progress=progress)
+act.return_to_launch()
+disarmed = until(lambda: not tel.armed(), 120) is not None
+pv = tel.position_velocity_ned().position
+say(step="landed", disarmed=disarmed and not tel.armed(), north=pv.north_m, east=pv.east_m)
+sdk.destroy()
+'''
+
+
+class Observer:
+    def __init__(self, port: int):
+        self.c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=200,
+                                            source_component=190, dialect="all")
+        self.reached: list[tuple[int, float, float, float]] = []
+        self.pos = None
+        self.max_alt_m = 0.0
+        self._stop = False
+        self._t = threading.Thread(target=self._run, daemon=True)
+        self._t.start()
+
+    def _run(self):
+        next_hb = 0.0
+        while not self._stop:
+            if time.monotonic() >= next_hb:
+                self.c.mav.heartbeat_send(6, 8, 0, 0, 0)
+                next_hb = time.monotonic() + 1.0
+            m = self.c.recv_match(blocking=True, timeout=0.2)
+            if m is None or m.get_srcSystem() != 1:
+                continue
+            t = m.get_type()
+            if t == "LOCAL_POSITION_NED":
+                self.pos = (m.x, m.y, m.z)
+                self.max_alt_m = max(self.max_alt_m, -m.z)
+            elif t == "MISSION_ITEM_REACHED" and self.pos is not None:
+                self.reached.append((m.seq,) + self.pos)
+
+    def close(self):
+        self._stop = True
+        self._t.join(2)
+        self.c.close()
+
+
+@pytest.mark.parametrize("profile", ["px4", "ardupilot"])
+def test_mavsdk_mission_square_then_rtl(profile):
+    port = free_udp_port()
+    rp = RunProcess("--link", f"udpout:127.0.0.1:{port}", "--link", "udpin:127.0.0.1:0",
+                    "--profile", profile, "--speed", "3", "--home", ",".join(map(str, HOME)))
+    obs = Observer(rp.port(1))
+    try:
+        out = subprocess.run([sys.executable, "-c", SESSION, f"udpin://127.0.0.1:{port}",
+                              str(HOME[0]), str(HOME[1])], capture_output=True, text=True, timeout=300)
+        steps = {}
+        for line in out.stdout.splitlines():
+            if line.startswith("{"):
+                d = json.loads(line)
+                steps[d.pop("step")] = d
+        report = f"{steps}\n{out.stderr[-3000:]}\n{rp.stderr}"
+        for step in ("autopilot", "health_all_ok", "uploaded", "armed", "finished"):
+            assert steps.get(step, {}).get("ok"), report
+        landed = steps.get("landed", {})
+        assert landed.get("disarmed"), report
+        assert math.hypot(landed["north"], landed["east"]) < 1.0, report
+        assert steps["finished"]["progress"][-1][0] == steps["finished"]["progress"][-1][1], report
+        time.sleep(0.5)
+        # every waypoint reached near its corner at 10 m (the observer's fix: 10 Hz, 3x speed)
+        corners = [(15.0, 0.0), (15.0, 15.0), (0.0, 15.0), (0.0, 0.0)]
+        wps = [r for r in obs.reached if r[0] % 2 == 0]       # MAVSDK: a DO_CHANGE_SPEED after each
+        assert len(wps) >= 4 and obs.max_alt_m > 9.0, (obs.reached, report)
+        for (seq, n, e, d), (cn, ce) in zip(wps, corners):
+            assert math.hypot(n - cn, e - ce) < 3.0 and abs(-d - 10.0) < 1.5, (obs.reached, report)
+    finally:
+        obs.close()
+        rp.stop()
