@@ -111,6 +111,14 @@ class AutoMode:
         """A mission that ended on the ground: disarm as LAND does."""
         return self.mode == "AUTO" and self.mission.state == M.MISSION_STATE_COMPLETE
 
+    def _auto_in_landing(self) -> bool:
+        """Descending for a NAV_LAND or the end of a NAV_RETURN_TO_LAUNCH (EXTENDED_SYS_STATE)."""
+        if self.mode != "AUTO":
+            return False
+        if self._auto_kind == "land":
+            return self._auto_phase == "descend"
+        return self._auto_kind == "rtl" and self.rtl_phase == "land"
+
     # --- positions -----------------------------------------------------------------
     def _item_pos(self, it, est: Estimate) -> tuple[float, float, float]:
         """An item's point in the paper frame; lat/lon 0 or NaN: here; altitude NaN: this one."""
@@ -147,10 +155,12 @@ class AutoMode:
                 self._auto_begin_takeoff(est, it if is_tko else None)
             self._liftoff(est)
         for _ in range(MAX_ITEMS_PER_TICK):
-            if self._auto_kind is not None:
+            if self._auto_kind is not None or self.mode != "AUTO":
                 break
             if not self._auto_begin(est):
                 return self._auto_finish(est, dt)
+        if self._auto_kind is None:          # only DO items this tick (a DO_JUMP loop): hold
+            return self._run_brake(est, dt)
         if self._auto_kind in ("land", "rtl"):
             return self._auto_landing(est, dt)
         return self._auto_fly(est, dt)
@@ -185,6 +195,12 @@ class AutoMode:
         elif c in GOTO:
             self._auto_kind = "goto"
             self._auto_target = self._item_pos(it, est)
+            reason = self._too_far(self._auto_target)
+            if reason:                       # the upload cannot know the origin: stop here
+                self.message(4, f"AUTO: item {st.current}: {reason}: BRAKE")
+                self._enter_mode("BRAKE")
+                self._auto_kind = None
+                return True
             if c == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(it.p4) and it.p4 != 0.0:
                 self._auto_psi = frames.paper_yaw_from_ned(math.radians(it.p4))
         elif c in WAIT:

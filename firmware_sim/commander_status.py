@@ -47,7 +47,8 @@ def vehicle_status(self) -> VehicleStatus:
     else:
         att_sp, thr_sp = _NAN3, 0.0
     in_landing = self.armed and self.flying and (
-        self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land"))
+        self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land")
+        or self._auto_in_landing())
     return VehicleStatus(
         t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land_detector.landed,
         in_takeoff=self.armed and self.takeoff_z is not None, in_landing=in_landing,

@@ -25,6 +25,7 @@ M = mavlink
 MISSION, FENCE, RALLY = M.MAV_MISSION_TYPE_MISSION, M.MAV_MISSION_TYPE_FENCE, M.MAV_MISSION_TYPE_RALLY
 TYPES = (MISSION, FENCE, RALLY)
 MAX_ITEMS = {MISSION: 700, FENCE: 100, RALLY: 20}
+MAX_ALT_M = 20000.0
 
 GLOBAL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                  M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
@@ -86,6 +87,8 @@ def check_item(item: Item, mission_type: int, seq: int, count: int) -> tuple[int
                 return M.MAV_MISSION_INVALID_PARAM5_X, f"mission item {seq}: position not given"
             if not math.isfinite(item.z):
                 return M.MAV_MISSION_INVALID_PARAM7, f"mission item {seq}: altitude not given"
+        if math.isfinite(item.z) and abs(item.z) > MAX_ALT_M:
+            return M.MAV_MISSION_INVALID_PARAM7, f"mission item {seq}: altitude {item.z:g} m out of range"
         if item.frame in GLOBAL_FRAMES and math.isfinite(item.x) and math.isfinite(item.y):
             if abs(item.x) > 90.0 or abs(item.y) > 180.0:
                 return M.MAV_MISSION_INVALID_PARAM5_X, f"mission item {seq}: latitude/longitude out of range"

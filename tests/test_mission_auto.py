@@ -71,6 +71,8 @@ def test_square_at_10_m_then_rtl_ends_disarmed_at_home():
     assert s.last["MISSION_CURRENT"].mission_state == M.MISSION_STATE_COMPLETE
     e = c._sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0 and c.land_detector.landed
+    states = {m.landed_state for m in of_type(out, "EXTENDED_SYS_STATE")}
+    assert {M.MAV_LANDED_STATE_TAKEOFF, M.MAV_LANDED_STATE_IN_AIR, M.MAV_LANDED_STATE_LANDING} <= states
     texts = [m.text for m in of_type(out, "STATUSTEXT")]
     assert "Mission complete" in texts and any("take-off" in t for t in texts)
 
@@ -172,3 +174,28 @@ def test_auto_needs_a_mission_and_the_mission_survives_reboot():
     assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED
     c.mission.clear(0)
     assert c.prearm_reason() == "AUTO: no mission" and c.arm() == "AUTO: no mission"
+
+
+def test_do_only_loop_holds_and_far_waypoint_brakes():
+    s = Stack()
+    s.run(1.0)
+    c = s.session.commander
+    items = [item(0, command=22, here=True, alt=4.0),
+             item(1, command=178, frame=2, p1=1, p2=3.0, here=True, alt=0.0),
+             item(2, command=177, frame=2, p1=1, p2=-1, here=True, alt=0.0)]      # DO items for ever
+    assert upload(s, items)[0].type == M.MAV_MISSION_ACCEPTED
+    assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED
+    assert c.arm() is None
+    fly(s, 15.0)
+    e = c._sample.estimate
+    assert c.armed and c.mode == "AUTO" and abs(e.z_m - 4.0) < 0.5 and math.hypot(e.x_m, e.y_m) < 0.5
+    assert s.ep.handler_errors == 0
+    # a waypoint farther than HOME_MAX_DIST from the origin: not flown, BRAKE with a reason
+    c.mission.replace(0, [])
+    assert s.cmd(176, 1, 17)[0].result == M.MAV_RESULT_ACCEPTED
+    assert upload(s, [item(0, 30000.0, 0.0, alt=4.0)])[0].type == M.MAV_MISSION_ACCEPTED
+    assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED
+    _, out = fly(s, 2.0)
+    assert c.mode == "BRAKE" and any("HOME_MAX_DIST" in m.text for m in of_type(out, "STATUSTEXT"))
+    e = c._sample.estimate
+    assert math.hypot(e.x_m, e.y_m) < 1.0

@@ -133,6 +133,7 @@ def test_duplicates_and_out_of_order_items():
     (wp(0, command=31), M.MAV_MISSION_UNSUPPORTED),                 # LOITER_TO_ALT: not flown
     (wp(0, frame=10), M.MAV_MISSION_UNSUPPORTED_FRAME),             # terrain altitude
     (wp(0, alt=NAN), M.MAV_MISSION_INVALID_PARAM7),
+    (wp(0, alt=1e9), M.MAV_MISSION_INVALID_PARAM7),
     (wp(0, lat=95 * 10 ** 7), M.MAV_MISSION_INVALID_PARAM5_X),
     (wp(0, command=177, p1=7, frame=2), M.MAV_MISSION_INVALID_PARAM1),   # DO_JUMP outside
     (wp(0, command=19, p1=-1), M.MAV_MISSION_INVALID_PARAM1),       # LOITER_TIME < 0
