@@ -55,11 +55,16 @@ class LockstepClock:
 
 class RealTimeClock:
     def __init__(self, speed: float = 1.0, start_us: int = 0, period_us: int = 1000,
-                 history: int = 100_000, sleep=time.sleep, monotonic_ns=time.monotonic_ns):
+                 history: int = 100_000, sleep=time.sleep, monotonic_ns=time.monotonic_ns,
+                 spin_us: float = 200.0):
         if not speed > 0:
             raise ValueError("speed must be positive")
         self.speed = float(speed)
         self.period_us = period_us
+        # Sleep until spin_us before the deadline, then spin: the kernel's wake-up is late
+        # by up to a millisecond on this VM, the spin is not (measured at 1x over 15 s:
+        # p99 lateness 711-1154 us sleeping, 414-452 us with a 200 us spin, CPU 9 -> 18 %).
+        self.spin_ns = spin_us * 1000.0
         self._sleep, self._mono = sleep, monotonic_ns
         self._t_us = start_us
         self._start_us = start_us
@@ -87,10 +92,14 @@ class RealTimeClock:
 
     def sleep_until_us(self, t_us: int) -> None:
         deadline = self.deadline_ns(t_us)
-        left = deadline - self._mono()
-        if left > 0:
-            self._sleep(left / 1e9)
-        late_us = (self._mono() - deadline) / 1000.0
+        mono = self._mono
+        left = deadline - mono()
+        if left > self.spin_ns:
+            self._sleep((left - self.spin_ns) / 1e9)
+        now = mono()
+        while now < deadline:
+            now = mono()
+        late_us = (now - deadline) / 1000.0
         self.ticks += 1
         self.lateness_us.append(late_us)
         if late_us > self.period_us / self.speed:

@@ -37,7 +37,7 @@ class FakeTime:
 
 def test_real_time_clock_paces_on_absolute_deadlines():
     ft = FakeTime()
-    c = RealTimeClock(1.0, sleep=ft.sleep, monotonic_ns=ft.monotonic_ns)
+    c = RealTimeClock(1.0, sleep=ft.sleep, monotonic_ns=ft.monotonic_ns, spin_us=0)
     for t in range(0, 1_000_000, 1000):
         c.sleep_until_us(t)
     # lateness never accumulates: 1 s of ticks ends 50 us late, not 1000 x 50 us
@@ -47,7 +47,7 @@ def test_real_time_clock_paces_on_absolute_deadlines():
 
 def test_real_time_clock_counts_overruns_and_catches_up():
     ft = FakeTime()
-    c = RealTimeClock(2.0, sleep=ft.sleep, monotonic_ns=ft.monotonic_ns, period_us=1000)
+    c = RealTimeClock(2.0, sleep=ft.sleep, monotonic_ns=ft.monotonic_ns, period_us=1000, spin_us=0)
     c.sleep_until_us(0)
     ft.ns += 10_000_000                           # a 10 ms stall
     for t in range(1000, 30_000, 1000):
@@ -76,3 +76,21 @@ def test_same_seed_same_log_at_any_speed():
     paced = run_step(**step, speed=30.0)
     assert _csv(fast) == _csv(paced)
     assert len(fast.log.rows) == 60
+
+
+def test_real_time_clock_spins_the_last_stretch():
+    ft = FakeTime()
+    calls = []
+
+    def mono():                      # each read advances 10 us: a spinning loop ends
+        ft.ns += 10_000
+        return ft.ns
+
+    def sleep(s):
+        calls.append(s)
+        ft.ns += int(s * 1e9)
+
+    c = RealTimeClock(1.0, sleep=sleep, monotonic_ns=mono, spin_us=200)
+    c.sleep_until_us(1000)
+    assert len(calls) == 1 and calls[0] < 0.001 - 0.0002 + 1e-9   # slept short of the spin
+    assert 0 <= c.lateness_us[-1] <= 10.0                          # then spun to the deadline
