@@ -16,40 +16,17 @@ import pytest
 from pymavlink import mavutil
 
 from mavquad.run_process import RunProcess, free_udp_port
+from mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
 mavlink = mavutil.mavlink
 HOME = (47.397742, 8.545594, 488.0)
 
-SESSION = r'''
-import json, math, sys, time
-from mavsdk import Mavsdk, Configuration, ComponentType
-from mavsdk.plugins.action import Action
-from mavsdk.plugins.telemetry import Telemetry
+SESSION = PREAMBLE + r'''
 from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
-
-def say(**kw):
-    print(json.dumps(kw), flush=True)
-
-def until(pred, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            v = pred()
-        except Exception:
-            v = None
-        if v:
-            return v
-        time.sleep(0.05)
-    return None
-
 lat0, lon0 = float(sys.argv[2]), float(sys.argv[3])
-sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-sdk.add_any_connection(sys.argv[1])
-system = sdk.first_autopilot(20.0)
-say(step="autopilot", ok=system is not None)
-tel, act, mis = Telemetry(system), Action(system), Mission(system)
+mis = Mission(system)
 say(step="health_all_ok", ok=bool(until(tel.health_all_ok, 30)))
 dlat, dlon = 15.0 / 111320.0, 15.0 / (111320.0 * math.cos(math.radians(lat0)))
 square = [(dlat, 0.0), (dlat, dlon), (0.0, dlon), (0.0, 0.0)]

@@ -18,38 +18,15 @@ import pytest
 from pymavlink import mavutil
 
 from mavquad.run_process import RunProcess, free_udp_port
+from mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
 mavlink = mavutil.mavlink
 
-SESSION = r'''
-import json, sys, time
-from mavsdk import Mavsdk, Configuration, ComponentType
-from mavsdk.plugins.action import Action
-from mavsdk.plugins.telemetry import Telemetry
+SESSION = PREAMBLE + r'''
 from mavsdk.plugins.offboard import Offboard, PositionNedYaw
-
-def say(**kw):
-    print(json.dumps(kw), flush=True)
-
-def until(pred, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        try:
-            v = pred()
-        except Exception:
-            v = None
-        if v:
-            return v
-        time.sleep(0.05)
-    return None
-
-sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-sdk.add_any_connection(sys.argv[1])
-system = sdk.first_autopilot(20.0)
-say(step="autopilot", ok=system is not None)
-tel, act, off = Telemetry(system), Action(system), Offboard(system)
+off = Offboard(system)
 say(step="health_all_ok", ok=bool(until(tel.health_all_ok, 30)))
 act.set_takeoff_altitude(5.0)
 act.arm()
