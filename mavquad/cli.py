@@ -97,7 +97,8 @@ def _register_optional_commands() -> None:
     """Commands that live in their own modules (added as they exist)."""
     import importlib
     for module, name in (("mavquad.cli_run", "run"), ("mavquad.cli_paper", "paper"),
-                         ("mavquad.cli_paper", "plot"), ("mavquad.cli_paper", "tune")):
+                         ("mavquad.cli_paper", "plot"), ("mavquad.cli_paper", "tune"),
+                         ("mavquad.cli_mission", "mission")):
         try:
             mod = importlib.import_module(module)
         except ImportError as exc:
