@@ -32,7 +32,6 @@ def check(path, profile, speed_m_s, home_text):
         raise click.BadParameter(str(e), param_hint="FILE") from None
     if not items:
         raise click.BadParameter(f"{path}: no mission items", param_hint="FILE")
-    bad = refusals(items)
     params = {"WP_SPD": speed_m_s} if speed_m_s else None
     home = None
     if home_text:
@@ -41,20 +40,17 @@ def check(path, profile, speed_m_s, home_text):
     est = estimate(items, profile, home=home, params=params)
     click.echo(f"{path}: {len(items)} items, profile {profile}")
     click.echo(f"{'seq':>4}  {'command':<22} {'frame':<24} {'position':<34} {'p1':>7} {'p2':>7}  note")
-    reasons = {}
-    from firmware_sim.mission import MISSION, check_item
-    for seq, it in enumerate(items):
-        _, reasons[seq] = check_item(it, MISSION, seq, len(items))
+    reasons = refusals(items)
     for seq, it in enumerate(items):
         name, frame, where = item_row(seq, it)
         note = "home (not flown)" if seq < est.first_seq else ""
-        if reasons[seq]:
+        if seq in reasons:
             note = "REFUSED"
         p1 = f"{it.p1:g}" if math.isfinite(it.p1) else "-"
         p2 = f"{it.p2:g}" if math.isfinite(it.p2) else "-"
         click.echo(f"{seq:>4}  {name:<22} {frame:<24} {where:<34} {p1:>7} {p2:>7}  {note}")
-    if bad:
-        for reason in bad:
+    if reasons:
+        for reason in reasons.values():
             click.echo(f"refused: {reason}", err=True)
         raise SystemExit(1)
     rule = ("item 0 is home, AUTO starts at item 1" if est.first_seq == 1

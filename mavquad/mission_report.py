@@ -52,13 +52,13 @@ def read_items(path: str) -> list[Item]:
         raise MissionFileError(f"{path}: {e}") from None
 
 
-def refusals(items: list[Item]) -> list[str]:
-    """The upload's reason for each item the vehicle would refuse (empty: all accepted)."""
-    out = []
+def refusals(items: list[Item]) -> dict[int, str]:
+    """seq -> the upload's reason for each item the vehicle would refuse (empty: all accepted)."""
+    out = {}
     for seq, it in enumerate(items):
         _, reason = check_item(it, MISSION, seq, len(items))
         if reason:
-            out.append(reason)
+            out[seq] = reason
     return out
 
 
