@@ -8,7 +8,6 @@ is asked at the position rate what to track.
 """
 from __future__ import annotations
 
-import math
 from typing import Protocol
 
 from .cascade import Cascade
@@ -75,9 +74,3 @@ class Firmware:
         if dt_att and self._active and self.attitude_setpoint is not None:
             self.motor_command = self.cascade.attitude_step(sample.estimate, self.attitude_setpoint, dt_att)
         return self.motor_command
-
-    @staticmethod
-    def setpoint_is_finite(sp: PositionSetpoint) -> bool:
-        """True when no field is inf and the velocities/accelerations are finite."""
-        return all(not math.isinf(v) for v in sp) and all(
-            math.isfinite(v) for v in sp[3:9]) and math.isfinite(sp.psi_rate_rad_s)

@@ -86,10 +86,6 @@ class RealTimeClock:
         self._wall0_ns = self._mono()
         self._start_us = t_us
 
-    def time_left_s(self, t_us: int) -> float:
-        """Wall seconds until vehicle time t_us is due (negative when late)."""
-        return (self.deadline_ns(t_us) - self._mono()) / 1e9
-
     def sleep_until_us(self, t_us: int) -> None:
         deadline = self.deadline_ns(t_us)
         mono = self._mono

@@ -52,17 +52,22 @@ def hover_state(x_m: float = 0.0, y_m: float = 0.0, z_m: float = 10.0, psi_rad: 
 class Plant:
     def __init__(self, airframe: Airframe = TABLE_3_1, config: PlantConfig = PlantConfig(),
                  rng: np.random.Generator | None = None):
+        self.set_truth(airframe, config)
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._turb = [0.0, 0.0, 0.0]
+        self._noise = np.zeros((0, 3))
+        self._noise_i = 0
+        self.reset(hover_state(), on_ground=False)
+
+    def set_truth(self, airframe: Airframe, config: PlantConfig) -> None:
+        """Change the simulated hardware (airframe, model, wind); the state is kept."""
         self.airframe = airframe
         self.config = config
         self.constants = constants_from_airframe(airframe)
         self._deriv = MODELS[config.model]
         self.w_sq_max = airframe.max_w_sq
         self.w_max = math.sqrt(self.w_sq_max)
-        self._rng = rng if rng is not None else np.random.default_rng(0)
-        self._turb = [0.0, 0.0, 0.0]
-        self._noise = np.zeros((0, 3))
-        self._noise_i = 0
-        self.reset(hover_state(), on_ground=False)
+        self._last_cmd = None          # rotor speeds are recomputed at the next step
 
     def reset(self, state: tuple, on_ground: bool = False, rotor_w: tuple | None = None) -> None:
         """Place the vehicle. Rotors start at hover speed when airborne, stopped on the ground."""

@@ -13,7 +13,6 @@ from firmware_sim import frames
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef, ParamStore
 
-from .model import constants_from_airframe, MODELS
 from .plant import Plant, PlantConfig
 
 MODEL_NAMES = ("full", "simplified")
@@ -48,13 +47,7 @@ def apply_to_plant(params: ParamStore, plant: Plant) -> None:
     af = replace(plant.airframe, kd_x_n_s_m=params["SIM_DRAG_X"], kd_y_n_s_m=params["SIM_DRAG_Y"],
                  kd_z_n_s_m=params["SIM_DRAG_Z"], rotor_inertia_kg_m2=params["SIM_ROTOR_INER"],
                  motor_tau_s=params["SIM_MOT_TAU"], thrust_to_weight=params["SIM_TW_RATIO"])
-    plant.airframe = af
-    plant.constants = constants_from_airframe(af)
-    plant.config = plant_config_from_params(params)
-    plant._deriv = MODELS[plant.config.model]
-    plant.w_sq_max = af.max_w_sq
-    plant.w_max = af.max_w_sq ** 0.5
-    plant._last_cmd = None
+    plant.set_truth(af, plant_config_from_params(params))
 
 
 def bind_plant(params: ParamStore, plant: Plant) -> None:
