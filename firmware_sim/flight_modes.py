@@ -156,18 +156,27 @@ class FlightModes:
         phi, theta, _ = paper_euler_from_ned(y * tilt, -x * tilt, 0.0)
         return phi, theta
 
+    def _pilot_lift_or_idle(self, est: Estimate, z: float, r: float, dt: float):
+        """ALT_HOLD's and LOITER's shared start: (climb rate from the throttle stick,
+        None), or (climb, ground-idle setpoint) while landed and not climbing or just
+        touched down; taking off when the stick climbs; the yaw stick turns the heading."""
+        climb = self._pilot_climb(z)
+        if not self.flying:
+            if climb <= 0.0:
+                return climb, self._ground_idle(est)
+            self._liftoff(est)
+        elif self._check_touchdown():
+            return climb, self._ground_idle(est)
+        self._pilot_yaw(r, dt)
+        return climb, None
+
     # --- ALT_HOLD -------------------------------------------------------------------
     def _run_alt_hold(self, est: Estimate, dt: float):
         x, y, z, r = self._sticks_now()
         p = self.params
-        climb = self._pilot_climb(z)
-        if not self.flying:
-            if climb <= 0.0:
-                return self._ground_idle(est)
-            self._liftoff(est)
-        elif self._check_touchdown():
-            return self._ground_idle(est)
-        self._pilot_yaw(r, dt)
+        climb, idle = self._pilot_lift_or_idle(est, z, r, dt)
+        if idle is not None:
+            return idle
         self.traj.step_z(dt, p["PILOT_SPD_UP"], p["PILOT_SPD_DN"], p["PILOT_ACC_Z"], vel_cmd=climb)
         self.traj.leash((est.x_m, est.y_m, est.z_m), math.inf, LEASH_Z_M)
         phi, theta = self._stick_angles(x, y)
@@ -182,14 +191,9 @@ class FlightModes:
     def _run_loiter(self, est: Estimate, dt: float):
         x, y, z, r = self._sticks_now()
         p = self.params
-        climb = self._pilot_climb(z)
-        if not self.flying:
-            if climb <= 0.0:
-                return self._ground_idle(est)
-            self._liftoff(est)
-        elif self._check_touchdown():
-            return self._ground_idle(est)
-        self._pilot_yaw(r, dt)
+        climb, idle = self._pilot_lift_or_idle(est, z, r, dt)
+        if idle is not None:
+            return idle
         speed = p["LOIT_SPEED_MS"]
         fwd, left, _ = paper_rates_from_frd(x * speed, y * speed, 0.0)   # FRD -> body FLU
         c, s = math.cos(est.psi_rad), math.sin(est.psi_rad)
