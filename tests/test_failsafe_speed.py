@@ -1,0 +1,162 @@
+"""Failsafes, black-box, at 1x and at a raised --speed (issue 4, item 6 and "Tests and
+figures"): each scenario flies `mavquad run` from a pymavlink client, asserts what the
+vehicle did (the sequence of armed/mode states its HEARTBEATs showed, the STATUSTEXTs,
+where it ended) and that the 1x run and the FAST run agree on the outcome.
+
+The two speeds of a scenario fly concurrently, in two processes.  Every wait and every
+stream is paced in vehicle time (tests/failsafe_harness.py), so the same scenario means the
+same thing at both speeds; the only difference left is when the client's messages land in
+vehicle time (a wall-clock delay of a few ms is ten times longer in vehicle time at 10x),
+which is what the position tolerances below allow for.
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from failsafe_harness import ScenarioFailed, Vehicle, format_sequence, mavlink, run_at_speeds
+
+FAST = 10.0
+SPEEDS = (1.0, FAST)
+
+
+def _report(name, runs):
+    for speed, (v, res) in sorted(runs.items()):
+        print(f"\n[{name} {speed:g}x] {format_sequence(v.sequence())}; end {v.position()}; "
+              f"texts {[t for _, t in v.texts]}; {res}")
+
+
+def _horizontal(a, b) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _same_outcome(runs, tol_xy_m: float, tol_z_m: float):
+    """The mode sequence is identical and the end positions agree within the tolerances."""
+    (v1, _), (vf, _) = runs[1.0], runs[FAST]
+    assert v1.sequence() == vf.sequence(), (format_sequence(v1.sequence()), format_sequence(vf.sequence()))
+    p1, pf = v1.position(), vf.position()
+    assert _horizontal(p1, pf) < tol_xy_m, (p1, pf)
+    assert abs(p1[2] - pf[2]) < tol_z_m, (p1, pf)
+
+
+# --- 1. GUIDED: the velocity stream stops (GUID_TIMEOUT) -> stop and hold, still GUIDED -------
+GUID_TIMEOUT_S = 1.0
+VEL_N_M_S = 2.0
+
+
+def _guided_stream_stops(v: Vehicle) -> dict:
+    v.set_params(GUID_TIMEOUT=GUID_TIMEOUT_S, WP_ACC=2.5)
+    v.set_mode("GUIDED")
+    v.arm()
+    v.takeoff(5.0)
+    v.wait_for(lambda v: v.text_seen("Takeoff complete"), 5.0, "take-off complete")
+    v.start_stream("vel", lambda: v.velocity_ned(VEL_N_M_S, 0.0, 0.0))
+    v.wait_vehicle_s(3.0)
+    vx_streaming = v.lpos.vx
+    v.stop_stream("vel")
+    n_stop = v.lpos.x
+    v.wait_vehicle_s(GUID_TIMEOUT_S + 4.0)        # the timeout, the brake, settling
+    hold_a = v.position()
+    v.wait_vehicle_s(2.0)
+    hold_b = v.position()
+    return dict(vx_streaming=vx_streaming, n_stop=n_stop, hold_a=hold_a, hold_b=hold_b,
+                v_end=math.sqrt(v.lpos.vx ** 2 + v.lpos.vy ** 2 + v.lpos.vz ** 2))
+
+
+def test_guided_velocity_stream_stops_holds_position():
+    runs = run_at_speeds(_guided_stream_stops, SPEEDS)
+    _report("guided timeout", runs)
+    for speed, (v, r) in runs.items():
+        assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED")], speed
+        assert v.text_seen("velocity target timed out")
+        assert r["vx_streaming"] == pytest.approx(VEL_N_M_S, abs=0.3)
+        # After the last target the vehicle flies on for GUID_TIMEOUT (vehicle time) and
+        # brakes at WP_ACC: v*T + v^2/(2a) = 2 + 0.8 m.  A timeout counted in wall time
+        # would give 0.2 + 0.8 m at 10x.
+        coast = r["hold_a"][0] - r["n_stop"]
+        assert 1.8 < coast < 4.0, (speed, coast)
+        # holding: still, at 5 m, not drifting
+        assert r["v_end"] < 0.1 and r["hold_a"][2] == pytest.approx(-5.0, abs=0.3)
+        assert _horizontal(r["hold_a"], r["hold_b"]) < 0.1
+    # The hold point depends on when the last target landed in vehicle time: at 2 m/s a
+    # client-side delay of 50 ms (one telemetry period at 20 Hz, or a few ms of wall time
+    # at 10x) moves it 0.1 m; 0.5 m allows 250 ms of vehicle-time jitter.
+    _same_outcome(runs, tol_xy_m=0.5, tol_z_m=0.2)
+
+
+# --- 2. STABILIZE: the stick stream stops (MAN_TIMEOUT) -> LAND -> disarmed --------------------
+MAN_TIMEOUT_S = 1.0
+
+
+def _stabilize_sticks_lost(v: Vehicle) -> dict:
+    v.set_params(MAN_TIMEOUT=MAN_TIMEOUT_S, LAND_ALT_LOW_M=1.0, LAND_SPD_MS=1.0,
+                 LAND_DISARM_S=1.0)
+    throttle = {"z": 0}
+    v.start_stream("sticks", lambda: v.sticks(0, 0, throttle["z"], 0))
+    v.arm()
+    throttle["z"] = 600                      # climb
+    v.wait_vehicle_s(1.5)
+    throttle["z"] = 450                      # slow the climb
+    v.wait_vehicle_s(1.5)
+    throttle["z"] = 500
+    v.wait_vehicle_s(0.5)
+    start = v.position()
+    t_stop = v.stop_stream("sticks")
+    v.wait_for(lambda v: v.now() == (True, "LAND"), MAN_TIMEOUT_S + 2.0, "LAND")
+    t_land = v.modes[-1].t_s
+    v.wait_for(lambda v: not v.now()[0], 25.0, "disarm")
+    return dict(start=start, lost_after_s=t_land - t_stop)
+
+
+def test_stabilize_sticks_lost_lands_and_disarms():
+    runs = run_at_speeds(_stabilize_sticks_lost, SPEEDS)
+    _report("sticks lost", runs)
+    for speed, (v, r) in runs.items():
+        assert v.sequence() == [(False, "STABILIZE"), (True, "STABILIZE"), (True, "LAND"),
+                                (False, "LAND")], speed
+        assert v.text_seen("Manual control lost")
+        assert r["start"][2] < -1.0, "did not fly"
+        # LAND after MAN_TIMEOUT of vehicle time (within a telemetry period or two)
+        assert MAN_TIMEOUT_S - 0.2 < r["lost_after_s"] < MAN_TIMEOUT_S + 0.6, (speed, r)
+        end = v.position()
+        assert abs(end[2]) < 0.15, "not on the ground"
+        assert _horizontal(end, r["start"]) < 1.0, "LAND drifted"
+    _same_outcome(runs, tol_xy_m=0.5, tol_z_m=0.1)
+
+
+# --- 3. battery low -> RTL -> landed and disarmed at home ----------------------------------------
+RTL_ALT_M = 6.0
+
+
+def _battery_low(v: Vehicle) -> dict:
+    v.set_params(BATT_LOW_TIMER=1.0, BATT_FS_LOW_ACT=2, RTL_ALT_M=RTL_ALT_M, LAND_ALT_LOW_M=2.0,
+                 LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0)
+    v.set_mode("GUIDED")
+    v.arm()
+    v.takeoff(5.0)
+    v.position_ned(10.0, 5.0, -5.0)
+    v.wait_for(lambda v: _horizontal(v.position(), (10.0, 5.0)) < 0.3, 10.0, "the target")
+    away = v.position()
+    v.set_param("BATT_LOW_VOLT", 20.0)       # above any 4S voltage: low from now on
+    t_low = v.t_s
+    v.wait_for(lambda v: v.now()[1] == "RTL", 3.0, "RTL")
+    t_rtl = v.modes[-1].t_s
+    v.wait_for(lambda v: not v.now()[0], 30.0, "disarm")
+    track = [p for p in v.lpos_log if p[0] >= t_rtl]
+    return dict(away=away, rtl_after_s=t_rtl - t_low, top_m=max(-p[3] for p in track))
+
+
+def test_battery_low_returns_home_and_disarms():
+    runs = run_at_speeds(_battery_low, SPEEDS)
+    _report("battery low", runs)
+    for speed, (v, r) in runs.items():
+        assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
+                                (True, "RTL"), (False, "RTL")], speed
+        assert v.text_seen("Battery low")
+        assert 0.9 < r["rtl_after_s"] < 2.0, r           # BATT_LOW_TIMER of vehicle time
+        assert r["top_m"] == pytest.approx(RTL_ALT_M, abs=0.4)   # climbed to RTL_ALT_M first
+        end = v.position()
+        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+    # both end within WP_RADIUS_M (0.5 m) of home, where LAND then holds x/y exactly
+    _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
