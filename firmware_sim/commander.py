@@ -21,7 +21,11 @@ from .auto_mode import AutoMode
 from .commander_api import MODES, VehicleStatus
 from .commander_params import COMMANDER_PARAMS
 from .commander_status import vehicle_status
+from .failsafes import FAILSAFE_PARAMS, Failsafes
+from .fence_mode import FenceMode
 from .flight_modes import FlightModes
+from .gains import gain_inconsistency
+from .geofence import FENCE_PARAMS
 from .guided import GuidedMode, GuidedTarget
 from .land_detector import LandDetector
 from .mission import MissionStore
@@ -36,15 +40,17 @@ MAX_TAKEOFF_ALT_M = 1000.0
 MAX_MESSAGES = 32
 
 
-class Commander(GuidedMode, FlightModes, AutoMode):
+class Commander(GuidedMode, FlightModes, AutoMode, Failsafes, FenceMode):
     def __init__(self, params: ParamStore, home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
                  firmware=None, on_reboot: Callable[[], None] | None = None,
-                 initial_mode: str = "STABILIZE"):
+                 initial_mode: str = "STABILIZE", guided_is_offboard: bool = False):
         """params: the firmware's store (COMMANDER_PARAMS are added if missing).
         home_*: the boot position, also the origin of the local NED frame [deg, deg, m AMSL].
         firmware: the Firmware whose cascade this commands (hover/max thrust, telemetry).
-        on_reboot: called by reboot() for the host to reset the physics."""
-        missing = [d for d in COMMANDER_PARAMS if d.name not in params]
+        on_reboot: called by reboot() for the host to reset the physics.
+        guided_is_offboard: GUIDED behaves as PX4's OFFBOARD (the px4 profile): it needs a
+        setpoint stream to enter, and losing the stream is a failsafe (failsafes.py)."""
+        missing = [d for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS if d.name not in params]
         if missing:
             params.add(missing)
         if initial_mode not in MODES:
@@ -53,6 +59,7 @@ class Commander(GuidedMode, FlightModes, AutoMode):
         self.origin = (float(home_lat_deg), float(home_lon_deg), float(home_alt_m))
         self.on_reboot = on_reboot
         self.initial_mode = initial_mode
+        self.guided_is_offboard = bool(guided_is_offboard)
         self.firmware = None
         self._prearm_hooks: list[Callable[[], str | None]] = []
         self.land_detector = LandDetector()
@@ -104,8 +111,7 @@ class Commander(GuidedMode, FlightModes, AutoMode):
         self._acc = [0.0, 0.0, 0.0]
         self._prev_vel = None
         self._consumed_mah = 0.0
-        self._batt_low_since = self._batt_crt_since = None
-        self._batt_fs_level = 0                  # 0 none, 1 low, 2 critical (latched)
+        self._failsafes_reset()
         self.guided.clear_to_hold()
         self.guided.t_us = -(1 << 62)
         self.land_detector.reset(landed=True)
@@ -161,6 +167,7 @@ class Commander(GuidedMode, FlightModes, AutoMode):
         if not self.armed:
             return None
         self._failsafes()
+        self._fence_update(est)
         if self._auto_disarm():
             return None
         return getattr(self, _RUNNERS[self.mode])(est, dt)
@@ -184,34 +191,6 @@ class Commander(GuidedMode, FlightModes, AutoMode):
         if cap <= 0.0 or self._sample is None or not math.isfinite(self._sample.battery_a):
             return -1
         return int(round(max(0.0, min(100.0, 100.0 * (1.0 - self._consumed_mah / cap)))))
-
-    def _failsafes(self) -> None:
-        p, t = self.params, self._t_us
-        # Manual control lost while flying STABILIZE: nothing holds the throttle -> LAND.
-        if self.mode == "STABILIZE" and not self.land_detector.landed and not self._sticks_fresh():
-            self.message(SEV_CRITICAL, "Manual control lost: LAND")
-            self._enter_mode("LAND")
-        v = self._sample.battery_v
-        if not (math.isfinite(v) and self.flying):
-            return
-        for level, name, since_attr, act in ((2, "BATT_CRT_VOLT", "_batt_crt_since", "BATT_FS_CRT_ACT"),
-                                             (1, "BATT_LOW_VOLT", "_batt_low_since", "BATT_FS_LOW_ACT")):
-            limit = p[name]
-            if limit > 0.0 and v < limit:
-                since = getattr(self, since_attr)
-                if since is None:
-                    setattr(self, since_attr, t)
-                elif t - since >= p["BATT_LOW_TIMER"] * 1e6 and self._batt_fs_level < level:
-                    self._batt_fs_level = level
-                    action = int(p[act])
-                    word = "critical" if level == 2 else "low"
-                    target = {1: "LAND", 2: "RTL"}.get(action)
-                    self.message(SEV_CRITICAL, f"Battery {word} ({v:.1f} V)" + (f": {target}" if target else ""))
-                    if target and self.mode != "LAND" and not (target == "RTL" and self.mode == "RTL"):
-                        self._enter_mode(target)
-                    return
-            else:
-                setattr(self, since_attr, None)
 
     def _auto_disarm(self) -> bool:
         p, t = self.params, self._t_us
@@ -265,6 +244,12 @@ class Commander(GuidedMode, FlightModes, AutoMode):
             return "parameters inconsistent: LAND_SPD_MS exceeds WP_SPD_DN"
         if self._max_n() < 1.1 * self._hover_n():
             return "parameters inconsistent: thrust-to-weight ratio below 1.1"
+        gains = gain_inconsistency(p)
+        if gains:
+            return f"parameters inconsistent: {gains}"
+        fence = self._fence_prearm()
+        if fence:
+            return fence
         if self.mode == "STABILIZE" and self._sticks_fresh() and self._sticks[2] > 0.1:
             return "throttle too high"
         if self.mode in ("ALT_HOLD", "LOITER", "POSHOLD") and self._pilot_climb(self._sticks_now()[2]) > 0.0:
@@ -289,6 +274,7 @@ class Commander(GuidedMode, FlightModes, AutoMode):
         self._idle_since_us = None
         self._speed_h = self._speed_v = None
         self._batt_fs_level = 0
+        self.failsafe = None
         if not self.home_locked:
             self._set_home_here()
         self.flying = False
@@ -325,6 +311,9 @@ class Commander(GuidedMode, FlightModes, AutoMode):
             return self._auto_check()
         if (mode == "STABILIZE" and self.armed and not self.land_detector.landed and not self._sticks_fresh()):
             return "STABILIZE needs manual control input"
+        if (mode == "GUIDED" and self.guided_is_offboard
+                and self._t_us - self._offboard_t_us > self.params["COM_OF_LOSS_T"] * 1e6):
+            return "Offboard needs a setpoint stream: send setpoints first"
         self._enter_mode(mode)
         return None
 
@@ -378,10 +367,8 @@ class Commander(GuidedMode, FlightModes, AutoMode):
             return f"take-off altitude {alt_m:g} m out of range (0, {MAX_TAKEOFF_ALT_M:g}]"
         if not self.armed:
             return "not armed"
-        if self.mode != "GUIDED":
-            reason = self.set_mode("GUIDED")
-            if reason:
-                return reason
+        if self.mode != "GUIDED":        # a take-off needs no offboard stream (px4: Takeoff)
+            self._enter_mode("GUIDED")
         est = self._sample.estimate
         self.takeoff_xy = (est.x_m, est.y_m)
         self.takeoff_z = self.home_pos[2] + alt_m

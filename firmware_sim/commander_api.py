@@ -52,6 +52,13 @@ class VehicleStatus(NamedTuple):
     origin_lon_deg: float = 0.0
     origin_alt_m: float = 0.0
     home_ned_m: tuple[float, float, float] = (0.0, 0.0, 0.0)   # home in the local frame
+    # The geofence (fence_mode.py): SYS_STATUS's GEOFENCE bits and FENCE_STATUS.
+    fence_present: bool = False       # a fence type that can breach is selected
+    fence_enabled: bool = False       # FENCE_ENABLE
+    fence_report_only: bool = False   # FENCE_ACTION 0
+    fence_breaches: int = 0           # FENCE_TYPE bits breached now (1 alt, 2 circle, 4 items)
+    fence_breach_count: int = 0
+    fence_breach_time_us: int = 0     # vehicle time of the last breach from none
 
 
 class CommanderAPI(Protocol):
@@ -92,6 +99,9 @@ class CommanderAPI(Protocol):
 
     def manual_control(self, x: float, y: float, z: float, r: float) -> None:
         """Sticks normalised: x pitch fwd +, y roll right +, z throttle 0..1, r yaw right +."""
+
+    def gcs_heartbeat(self) -> None:
+        """A ground station's HEARTBEAT arrived (the GCS-link failsafe, failsafes.py)."""
 
     def reboot(self) -> str | None:
         """Reset the vehicle to landed at home, disarmed (refused while armed)."""

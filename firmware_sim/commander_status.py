@@ -49,6 +49,7 @@ def vehicle_status(self) -> VehicleStatus:
     in_landing = self.armed and self.flying and (
         self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land")
         or self._auto_in_landing())
+    fence = self._fence_telemetry() if hasattr(self, "_fence_telemetry") else {}
     return VehicleStatus(
         t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land_detector.landed,
         in_takeoff=self.armed and self.takeoff_z is not None, in_landing=in_landing,
@@ -62,4 +63,4 @@ def vehicle_status(self) -> VehicleStatus:
         battery_v=bv, battery_a=ba, battery_remaining_pct=self._remaining_pct(),
         battery_consumed_mah=self._consumed_mah,
         origin_lat_deg=self.origin[0], origin_lon_deg=self.origin[1], origin_alt_m=self.origin[2],
-        home_ned_m=frames.ned_from_paper(*self.home_pos))
+        home_ned_m=frames.ned_from_paper(*self.home_pos), **fence)

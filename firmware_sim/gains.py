@@ -11,6 +11,10 @@
 """
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 AXES = ("X", "Y", "Z", "RLL", "PIT", "YAW")
 
 
@@ -76,3 +80,38 @@ PRESETS: dict[str, dict[str, float]] = {
     "paper-3.2": {**PAPER_3_2, **_PAPER_LIMITS},
     "paper-3.3": {**PAPER_3_3, **_PAPER_LIMITS},
 }
+
+
+# --- the arming check "parameters inconsistent (gains out of range)" ---------------------
+# Each axis of the cascade, in the SI reading (CTRL_MIX_UNITY 0), is a double integrator
+# closed by its PID: the gains turn the error [m, rad] into an acceleration [m/s^2, rad/s^2]
+# (eq. 45, 46; eq. 47 only scales by the inertia the controller believes in), so the error
+# obeys e''' + Kd e'' + Kp e' + Ki e = 0.  Routh-Hurwitz for that cubic: Kd > 0, Kp > 0,
+# Ki >= 0 and Kd Kp > Ki (Ki = 0 leaves a PD loop, stable).  A loop sampled at f Hz cannot
+# realise a pole much faster than its rate: the fastest root must satisfy |s| <= f
+# (|s| dt <= 1, about a sixth of the sample rate -- the usual rule of thumb).
+# In the pseudo-unit reading (CTRL_MIX_UNITY 1) the printed gains are scaled by the
+# airframe's b, l and inertia on their way to the plant, so only the signs are checked.
+
+def _axis_rate_hz(axis: str, params) -> float:
+    name = "POS_RATE_HZ" if axis in ("X", "Y", "Z") else "ATT_RATE_HZ"
+    return float(params[name]) if name in params else math.inf
+
+
+def gain_inconsistency(params) -> str | None:
+    """Why the 18 gains cannot close a stable cascade, or None (see above)."""
+    for axis in AXES:
+        prefix = "PSC" if axis in ("X", "Y", "Z") else "ATC"
+        kp, ki, kd = (float(params[f"{prefix}_{axis}_{t}"]) for t in "PID")
+        name = f"{prefix}_{axis}"
+        if not (kp > 0.0 and kd > 0.0 and ki >= 0.0):
+            return f"{name}_P and {name}_D must be > 0, {name}_I >= 0"
+        if params["CTRL_MIX_UNITY"]:
+            continue
+        if kp * kd <= ki:
+            return f"{name} gains unstable: P*D {kp * kd:.4g} <= I {ki:.4g} (Routh-Hurwitz)"
+        fastest = float(max(abs(np.roots([1.0, kd, kp, ki]))))
+        rate_hz = _axis_rate_hz(axis, params)
+        if fastest > rate_hz:
+            return f"{name} gains too fast for the loop: pole {fastest:.0f} rad/s > {rate_hz:.0f} Hz rate"
+    return None

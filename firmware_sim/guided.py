@@ -31,6 +31,7 @@ class GuidedTarget:
 
     def clear_to_hold(self) -> None:
         self.kind = "hold"
+        self.streamed = False       # from a setpoint stream (px4 OFFBOARD's loss check)
         self.pos = self.vel = self.acc = None
         self.psi = self.psi_rate = None
         self.att = (0.0, 0.0)
@@ -47,6 +48,7 @@ class GuidedMode:
     def _guided_call(self, apply: Callable[[], None]) -> None:
         """Apply now in GUIDED; otherwise keep it for a switch to GUIDED within 1 s (MAVSDK
         sends the first offboard setpoint before the mode command)."""
+        self._offboard_setpoint()
         if self.mode == "GUIDED":
             apply()
         else:
@@ -73,6 +75,7 @@ class GuidedMode:
             self._enter_mode("GUIDED")
         g = self.guided
         g.set_position(pos, None, self._t_us)
+        g.streamed = False
         if yaw_rad is not None and math.isfinite(yaw_rad):
             g.psi, g.psi_rate = frames.paper_yaw_from_ned(yaw_rad), None
         self.takeoff_z = None
@@ -117,6 +120,7 @@ class GuidedMode:
 
         def apply() -> None:
             g, t = self.guided, self._t_us
+            g.streamed = True
             if pos is not None:
                 g.set_position(pos, vel, t, acc)
             elif vel is not None:
@@ -157,6 +161,7 @@ class GuidedMode:
         def apply() -> None:
             g = self.guided
             g.kind, g.att, g.thrust_n, g.t_us = "att", (phi, theta), thrust, self._t_us
+            g.streamed = True
             g.psi, g.psi_rate = psi, (None if psi is not None else psi_rate)
             self.takeoff_z = None
 
@@ -182,12 +187,16 @@ class GuidedMode:
             self.yaw.step_rate(0.0, math.inf, dt)
             if abs(est.z_m - self.takeoff_z) < p["WP_RADIUS_M"] and self._left_ground:
                 g.set_position((self.takeoff_xy[0], self.takeoff_xy[1], self.takeoff_z), None, self._t_us)
+                g.streamed = False
                 self.takeoff_z = None
                 self.message(6, "Takeoff complete")
+                if self.guided_is_offboard:     # PX4: Takeoff ends in Hold, not Offboard
+                    self._enter_mode("BRAKE")
             return self._pos_setpoint()
         if g.kind == "att":
             if not stale:
                 return self._guided_attitude(est, dt)
+            self.message(4, "Guided: attitude target timed out, holding position")
             g.clear_to_hold()
             self._hold_here(est)
         self._guided_yaw(dt, stale)
@@ -213,6 +222,7 @@ class GuidedMode:
             g.vel = (g.vel[0] * k, g.vel[1] * k, min(up, max(-dn, g.vel[2])))
         vel = g.vel if (g.kind in ("vel", "acc") and not stale) else (0.0, 0.0, 0.0)
         if stale and g.kind in ("vel", "acc"):
+            self.message(4, "Guided: velocity target timed out, holding position")
             g.clear_to_hold()
         self.traj.step_xy(dt, h, p["WP_ACC"], vel_cmd=(vel[0], vel[1]))
         self.traj.step_z(dt, up, dn, p["WP_ACC_Z"], vel_cmd=vel[2])

@@ -13,6 +13,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.commander import Commander
 from firmware_sim.commander_params import COMMANDER_PARAMS
+from firmware_sim.geofence import FENCE_PARAMS
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.params import ParamStore
@@ -33,7 +34,7 @@ class SessionError(RuntimeError):
 def build_params() -> ParamStore:
     """Every parameter table the vehicle has, at its defaults (tuned gains)."""
     store = cascade_params("tuned")
-    for table in (COMMANDER_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
+    for table in (COMMANDER_PARAMS, FENCE_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
         store.add([d for d in table if d.name not in store])
     return store
 
@@ -66,7 +67,8 @@ class Session:
         self.vehicle = Vehicle(self.params, self.plant, None, battery=self.battery)
         self._land_at_home()
         self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
-                                   on_reboot=self._land_at_home)
+                                   on_reboot=self._land_at_home,
+                                   guided_is_offboard=(profile == "px4"))
         self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
                                         save_params=self._save_params if params_path else None,
                                         load_params=self._load_params if params_path else None)

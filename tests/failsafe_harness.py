@@ -75,11 +75,14 @@ class Vehicle:
         self.t_s = 0.0                                   # latest vehicle time seen [s]
         self.modes: list[ModeEvent] = []
         self.texts: list[tuple[float, str]] = []
+        self._chunks: dict[int, tuple[float, list[str]]] = {}
         self.lpos = None                                 # last LOCAL_POSITION_NED
+        self.home_amsl_m: float | None = None          # from GLOBAL_POSITION_INT
         self.lpos_log: list[tuple[float, float, float, float]] = []   # (t_s, n, e, d)
         self.acks: list = []
         self.param_values: dict[str, float] = {}
         self.gcs_heartbeat = True                        # send the 1 Hz GCS heartbeat
+        self.gcs_heartbeat_t_s = 0.0                     # when the last one was sent
         self._streams: dict[str, tuple[float, Callable[[], None], float]] = {}
         self._stop = False
         self.reader_error: BaseException | None = None
@@ -124,6 +127,7 @@ class Vehicle:
                     # periodic sends, paced by the vehicle's clock
                     if self.gcs_heartbeat and t >= next_hb:
                         self._gcs_heartbeat()
+                        self.gcs_heartbeat_t_s = t
                         next_hb = t + GCS_HEARTBEAT_PERIOD_S
                     for name, (period, fn, due) in list(self._streams.items()):
                         if t >= due:
@@ -147,14 +151,29 @@ class Vehicle:
             if not self.modes or (self.modes[-1].armed, self.modes[-1].mode) != ev:
                 self.modes.append(ModeEvent(self.t_s, *ev))
         elif kind == "STATUSTEXT":
-            self.texts.append((self.t_s, m.text))
+            self._on_statustext(m)
         elif kind == "LOCAL_POSITION_NED":
             self.lpos = m
             self.lpos_log.append((m.time_boot_ms / 1000.0, m.x, m.y, m.z))
+        elif kind == "GLOBAL_POSITION_INT":
+            self.home_amsl_m = (m.alt - m.relative_alt) / 1000.0
         elif kind == "COMMAND_ACK":
             self.acks.append(m)
         elif kind == "PARAM_VALUE":
             self.param_values[m.param_id] = m.param_value
+
+    def _on_statustext(self, m) -> None:
+        """Texts longer than 50 characters come in chunks sharing a non-zero id."""
+        if not getattr(m, "id", 0):
+            self.texts.append((self.t_s, m.text))
+            return
+        t, parts = self._chunks.get(m.id, (self.t_s, []))
+        parts.append(m.text)
+        if len(m.text) < 50:                     # the last chunk is the short one
+            self._chunks.pop(m.id, None)
+            self.texts.append((t, "".join(parts)))
+        else:
+            self._chunks[m.id] = (t, parts)
 
     def close(self) -> None:
         self._stop = True
@@ -253,10 +272,14 @@ class Vehicle:
             return ARDUCOPTER_MODE_NUMBERS[mode]
         return px4_custom_mode(*PX4_ENCODING[mode])
 
+    def shown_name(self, mode: str) -> str:
+        """Firmware mode name -> the name its heartbeat decodes to in this profile."""
+        return mode_name(self.profile, self.custom_mode_of(mode))
+
     def set_mode(self, mode: str, shown: str | None = None) -> None:
         """SET_MODE to a firmware mode; waits until the heartbeat shows it (`shown`: the
         profile's name, default the firmware name)."""
-        shown = shown or mode
+        shown = shown or self.shown_name(mode)
         custom = self.custom_mode_of(mode)
         for _ in range(3):
             self.send("set_mode_send", 1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom)
@@ -280,7 +303,12 @@ class Vehicle:
         raise ScenarioFailed(f"{self.speed:g}x: arming refused ({ack and ack.result}); {self.summary()}")
 
     def takeoff(self, alt_m: float) -> None:
-        ack = self.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m)
+        """alt_m above home; the px4 profile reads param7 as AMSL (as PX4 and MAVSDK do)."""
+        param7 = alt_m
+        if self.profile == "px4":
+            self.wait_for(lambda v: v.home_amsl_m is not None, 3.0, "GLOBAL_POSITION_INT")
+            param7 += self.home_amsl_m
+        ack = self.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, param7)
         if ack.result != mavlink.MAV_RESULT_ACCEPTED:
             raise ScenarioFailed(f"take-off refused: {ack.result}; {self.summary()}")
         self.wait_for(lambda v: v.lpos is not None and -v.lpos.z > alt_m - 0.3, 20.0,
@@ -312,17 +340,33 @@ class Vehicle:
         self.send("manual_control_send", 1, x, y, z, r, 0)
 
 
+SETTLE_S = 0.5               # vehicle time after a scenario before its texts are compared
+
+
 def run_at_speeds(scenario: Callable[[Vehicle], dict], speeds=(1.0, 10.0), profile="ardupilot"):
     """Fly `scenario(vehicle)` at each speed concurrently (one process each); returns
     {speed: (vehicle, scenario's result)} with the vehicles closed."""
+    return run_many({None: scenario}, speeds, profile)[None]
 
-    def one(speed):
+
+def run_many(scenarios: dict, speeds=(1.0, 10.0), profile="ardupilot") -> dict:
+    """Every scenario at every speed, all concurrently: {key: {speed: (vehicle, result)}}.
+    A failure in any run is raised (the first one, after all have ended)."""
+
+    def one(scenario, speed):
         with Vehicle(speed, profile) as v:
-            return v, scenario(v)
+            result = scenario(v)
+            # the STATUSTEXT of the last event may trail the HEARTBEAT that showed it
+            v.wait_vehicle_s(SETTLE_S)
+            return v, result
 
-    with concurrent.futures.ThreadPoolExecutor(len(speeds)) as pool:
-        futures = {s: pool.submit(one, s) for s in speeds}
-        return {s: f.result() for s, f in futures.items()}
+    with concurrent.futures.ThreadPoolExecutor(len(scenarios) * len(speeds)) as pool:
+        futures = {(k, s): pool.submit(one, fn, s) for k, fn in scenarios.items() for s in speeds}
+        concurrent.futures.wait(futures.values())
+        out: dict = {}
+        for (k, s), f in futures.items():
+            out.setdefault(k, {})[s] = f.result()
+        return out
 
 
 def format_sequence(seq) -> str:

@@ -12,6 +12,7 @@ which is what the position tolerances below allow for.
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 
@@ -31,10 +32,17 @@ def _horizontal(a, b) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
+def _events(v: Vehicle) -> list[str]:
+    """The STATUSTEXTs with their numbers blanked (a voltage may differ in the last digit)."""
+    return [re.sub(r"-?\d+(\.\d+)?", "#", t) for _, t in v.texts]
+
+
 def _same_outcome(runs, tol_xy_m: float, tol_z_m: float):
-    """The mode sequence is identical and the end positions agree within the tolerances."""
+    """The mode sequence and the announced events are identical, and the end positions
+    agree within the tolerances."""
     (v1, _), (vf, _) = runs[1.0], runs[FAST]
     assert v1.sequence() == vf.sequence(), (format_sequence(v1.sequence()), format_sequence(vf.sequence()))
+    assert _events(v1) == _events(vf)
     p1, pf = v1.position(), vf.position()
     assert _horizontal(p1, pf) < tol_xy_m, (p1, pf)
     assert abs(p1[2] - pf[2]) < tol_z_m, (p1, pf)
@@ -159,4 +167,117 @@ def test_battery_low_returns_home_and_disarms():
         end = v.position()
         assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
     # both end within WP_RADIUS_M (0.5 m) of home, where LAND then holds x/y exactly
+    _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
+
+
+# --- 4. GCS heartbeat lost (FS_GCS_ENABLE 1 RTL, 5 LAND) -> lands, disarms; regained: no switch back
+FS_GCS_TIMEOUT_S = 2.0
+AWAY_NED = (8.0, -4.0, -5.0)
+
+
+def _gcs_lost(action: int):
+    def scenario(v: Vehicle) -> dict:
+        v.set_params(FS_GCS_ENABLE=action, FS_GCS_TIMEOUT=FS_GCS_TIMEOUT_S, RTL_ALT_M=RTL_ALT_M,
+                     LAND_ALT_LOW_M=2.0, LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0)
+        v.set_mode("GUIDED")
+        v.arm()
+        v.takeoff(5.0)
+        v.position_ned(*AWAY_NED)
+        v.wait_for(lambda v: _horizontal(v.position(), AWAY_NED) < 0.3, 10.0, "the target")
+        v.wait_vehicle_s(1.5)           # longer than the GCS timeout would be at wall-clock 10x
+        assert v.now() == (True, "GUIDED"), "a live GCS link triggered the failsafe"
+        away = v.position()
+        v.gcs_heartbeat = False
+        v.wait_for(lambda v: v.now()[1] != "GUIDED", FS_GCS_TIMEOUT_S + 2.0, "the GCS failsafe")
+        lost_after_s = v.modes[-1].t_s - v.gcs_heartbeat_t_s
+        v.wait_vehicle_s(1.0)
+        v.gcs_heartbeat = True          # the link comes back: announced, the mode stays
+        v.wait_for(lambda v: v.text_seen("GCS link regained"), 2.5, "the link regained")
+        mode_after_regain = v.now()
+        v.wait_for(lambda v: not v.now()[0], 30.0, "disarm")
+        return dict(away=away, lost_after_s=lost_after_s, mode_after_regain=mode_after_regain)
+    return scenario
+
+
+@pytest.mark.parametrize("action,mode", [(1, "RTL"), (5, "LAND")])
+def test_gcs_heartbeat_lost(action, mode):
+    runs = run_at_speeds(_gcs_lost(action), SPEEDS)
+    _report(f"GCS lost {mode}", runs)
+    for speed, (v, r) in runs.items():
+        assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
+                                (True, mode), (False, mode)], speed
+        assert v.text_seen(f"GCS link lost: {mode}")
+        # FS_GCS_TIMEOUT of vehicle time after the last heartbeat (+ a telemetry period)
+        assert FS_GCS_TIMEOUT_S - 0.1 < r["lost_after_s"] < FS_GCS_TIMEOUT_S + 0.5, (speed, r)
+        assert r["mode_after_regain"] == (True, mode), "regaining the link switched the mode"
+        end = v.position()
+        assert abs(end[2]) < 0.15, end
+        where = (0.0, 0.0) if mode == "RTL" else r["away"]      # home, or where it was
+        assert _horizontal(end, where) < 0.5, (speed, end, where)
+    _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
+
+
+# --- 5. px4 OFFBOARD: the setpoint stream stops (COM_OF_LOSS_T) -> Hold -> Land; or resumes ---
+COM_FAIL_ACT_T_S = 2.0
+OFFBOARD_NED = (6.0, 0.0, -5.0)
+RESUMED_NED = (6.0, 4.0, -5.0)
+
+
+def _offboard_loss(resume: bool):
+    def scenario(v: Vehicle) -> dict:
+        v.set_params(COM_OF_LOSS_T=1.0, COM_FAIL_ACT_T=COM_FAIL_ACT_T_S, COM_OBL_RC_ACT=4,
+                     LAND_ALT_LOW_M=2.0, LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0)
+        v.arm()                         # MAVSDK's flow: arm, take off, start offboard
+        v.takeoff(5.0)
+        v.wait_for(lambda v: v.now() == (True, "Hold"), 3.0, "Hold after the take-off")
+        target = {"ned": OFFBOARD_NED}
+        v.start_stream("sp", lambda: v.position_ned(*target["ned"]))
+        v.wait_vehicle_s(0.3)
+        v.set_mode("GUIDED")            # Offboard
+        v.wait_for(lambda v: _horizontal(v.position(), OFFBOARD_NED) < 0.3, 10.0, "the target")
+        v.stop_stream("sp")
+        t_stop = v.t_s
+        v.wait_for(lambda v: v.now() == (True, "Hold"), 2.0, "Hold")
+        t_hold = v.modes[-1].t_s
+        hold_at = v.position()
+        out = dict(hold_after_s=t_hold - t_stop, hold_at=hold_at)
+        if resume:
+            v.wait_vehicle_s(0.5)
+            target["ned"] = RESUMED_NED
+            v.start_stream("sp", lambda: v.position_ned(*target["ned"]))
+            v.wait_for(lambda v: v.now() == (True, "Offboard"), 1.0, "Offboard again")
+            v.wait_for(lambda v: _horizontal(v.position(), RESUMED_NED) < 0.3, 10.0, "the new target")
+            v.wait_vehicle_s(COM_FAIL_ACT_T_S)      # the failsafe's delay has passed: no Land
+            out["mode_later"] = v.now()
+            v.stop_stream("sp")
+            ack = v.command(mavlink.MAV_CMD_NAV_LAND)
+            out["land_ack"] = ack.result
+        else:
+            v.wait_for(lambda v: v.now() == (True, "Land"), COM_FAIL_ACT_T_S + 1.0, "Land")
+            out["land_after_s"] = v.modes[-1].t_s - t_hold
+        v.wait_for(lambda v: not v.now()[0], 30.0, "disarm")
+        return out
+    return scenario
+
+
+@pytest.mark.parametrize("resume", [False, True], ids=["lost", "resumed"])
+def test_px4_offboard_stream_loss(resume):
+    runs = run_at_speeds(_offboard_loss(resume), SPEEDS, profile="px4")
+    _report(f"offboard {'resumed' if resume else 'lost'}", runs)
+    head = [(False, "Stabilized"), (True, "Stabilized"), (True, "Takeoff"), (True, "Hold"),
+            (True, "Offboard"), (True, "Hold")]
+    for speed, (v, r) in runs.items():
+        assert r["hold_after_s"] < 1.0 + 0.5, r              # COM_OF_LOSS_T, vehicle time
+        assert _horizontal(r["hold_at"], OFFBOARD_NED) < 0.3
+        end = v.position()
+        assert abs(end[2]) < 0.15, end
+        if resume:
+            assert v.sequence() == head + [(True, "Offboard"), (True, "Land"), (False, "Land")], speed
+            assert v.text_seen("Offboard setpoints resumed")
+            assert r["mode_later"] == (True, "Offboard") and r["land_ack"] == mavlink.MAV_RESULT_ACCEPTED
+            assert _horizontal(end, RESUMED_NED) < 0.5, end
+        else:
+            assert v.sequence() == head + [(True, "Land"), (False, "Land")], speed
+            assert COM_FAIL_ACT_T_S - 0.1 < r["land_after_s"] < COM_FAIL_ACT_T_S + 0.5, r
+            assert _horizontal(end, OFFBOARD_NED) < 0.5, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)

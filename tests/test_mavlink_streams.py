@@ -104,7 +104,7 @@ def test_request_data_stream_groups():
 
 def test_request_message_one_shot_to_requester_only():
     rig = Rig()
-    for msg_id in [s.msg_id for s in STREAMS if s.name not in ("ATTITUDE_TARGET",
+    for msg_id in [s.msg_id for s in STREAMS if s.name not in ("ATTITUDE_TARGET", "FENCE_STATUS",
                                                                 "POSITION_TARGET_LOCAL_NED")]:
         out = rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, msg_id)
         assert acks(out)[0].result == mavlink.MAV_RESULT_ACCEPTED, msg_id
@@ -125,8 +125,8 @@ def test_autopilot_version_both_ways():
         assert [m.get_type() for m, _ in out][:2] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]
         av = of_type(out, "AUTOPILOT_VERSION")[0]
         assert av.capabilities & need == need
-        assert not av.capabilities & (mavlink.MAV_PROTOCOL_CAPABILITY_FTP
-                                      | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE)
+        assert not av.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_FTP
+        assert av.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE     # geofence.py
         assert av.flight_sw_version >> 24 == 4
 
 

@@ -129,6 +129,7 @@ class Commands:
             R.MAV_CMD_DO_REPOSITION: self._reposition,
             R.MAV_CMD_DO_CHANGE_SPEED: self._change_speed,
             R.MAV_CMD_DO_SET_HOME: self._set_home,
+            R.MAV_CMD_DO_FENCE_ENABLE: self._fence_enable,
             R.MAV_CMD_REQUEST_MESSAGE: self._request_message,
             R.MAV_CMD_SET_MESSAGE_INTERVAL: self._set_message_interval,
             R.MAV_CMD_GET_MESSAGE_INTERVAL: self._get_message_interval,
@@ -267,6 +268,17 @@ class Commands:
             return Outcome(REJECTED, reason)
         home = self._ep.one_shot(R.MAVLINK_MSG_ID_HOME_POSITION) or ()
         return Outcome(ACCEPTED, broadcast=tuple(home))
+
+    def _fence_enable(self, c: Cmd) -> Outcome:
+        """param1 1 on, 0 off (sets FENCE_ENABLE); ArduPilot's 2 (floor only) has no floor here."""
+        enable = getattr(self._ep.commander, "fence_enable", None)
+        if enable is None:
+            return Outcome(UNSUPPORTED)
+        if c.p1 not in (0.0, 1.0):
+            return Outcome(DENIED, "fence enable: param1 must be 0 or 1")
+        reason = enable(c.p1 == 1.0)
+        return Outcome(ACCEPTED, "Fence enabled" if c.p1 == 1.0 else "Fence disabled") if reason is None \
+            else Outcome(REJECTED, reason)
 
     # --- requests ------------------------------------------------------------------
     def _one_shot(self, msg_id: int, param2: float) -> Outcome:

@@ -35,6 +35,7 @@ NEVER = 2 ** 62
 
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
@@ -107,6 +108,7 @@ class MavlinkEndpoint:
             "PING": self._on_ping,
             "TIMESYNC": self._on_timesync,
             "SETUP_SIGNING": self._on_setup_signing,
+            "HEARTBEAT": self._on_heartbeat,
         }
         for kind in Missions.MESSAGE_TYPES:
             self._dispatch[kind] = self._on_mission
@@ -128,6 +130,7 @@ class MavlinkEndpoint:
             mavlink.MAVLINK_MSG_ID_POSITION_TARGET_LOCAL_NED: telemetry.position_target_local_ned,
             mavlink.MAVLINK_MSG_ID_HIGHRES_IMU: telemetry.highres_imu,
             mavlink.MAVLINK_MSG_ID_CURRENT_MODE: self.identity.current_mode,
+            mavlink.MAVLINK_MSG_ID_FENCE_STATUS: telemetry.fence_status,
             mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version,
         }
 
@@ -365,6 +368,14 @@ class MavlinkEndpoint:
         if reason:
             self.outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
         self._force_state_check()
+
+    def _on_heartbeat(self, msg, sender, now_us):
+        """A ground station's heartbeat feeds the GCS-link failsafe (any sysid: MAVSDK is 245,
+        QGC and MAVProxy 255); other vehicles' and companions' heartbeats do not count."""
+        if msg.type == mavlink.MAV_TYPE_GCS:
+            seen = getattr(self.commander, "gcs_heartbeat", None)
+            if seen is not None:
+                seen()
 
     def _on_ping(self, msg, sender, now_us):
         if msg.target_system == 0 and msg.target_component == 0:    # a request, not an answer

@@ -58,6 +58,9 @@ STREAMS: tuple[StreamDef, ...] = (
     StreamDef("HIGHRES_IMU", mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, "SR_HIGHRES_IMU", 2.0,
               _DS.MAV_DATA_STREAM_RAW_SENSORS),
     StreamDef("CURRENT_MODE", mavlink.MAVLINK_MSG_ID_CURRENT_MODE, "SR_CURRENT_MODE", 0.5, None),
+    # sent only while the fence is enabled (the builder has nothing to say otherwise)
+    StreamDef("FENCE_STATUS", mavlink.MAVLINK_MSG_ID_FENCE_STATUS, "SR_FENCE_STATUS", 1.0,
+              _DS.MAV_DATA_STREAM_EXTENDED_STATUS),
 )
 STREAM_BY_ID = {s.msg_id: s for s in STREAMS}
 

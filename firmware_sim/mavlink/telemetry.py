@@ -35,15 +35,19 @@ SENSORS = (mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO | mavlink.MAV_SYS_STATUS_SENSOR
            | mavlink.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | mavlink.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
            | mavlink.MAV_SYS_STATUS_AHRS | mavlink.MAV_SYS_STATUS_SENSOR_BATTERY)
 PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
-# Healthy though absent, as ArduPilot reports a fence it does not have (health = "not
-# failed"): MAVProxy says "fence breach" when this health bit is clear.
-HEALTHY_ABSENT = mavlink.MAV_SYS_STATUS_GEOFENCE
+# The geofence bit as ArduPilot sets it: present when a fence type is selected, enabled
+# when FENCE_ENABLE and an action other than report-only, healthy unless breached (health
+# means "not failed", so an absent fence is healthy): MAVProxy says "fence breach" when
+# the health bit is clear.
+GEOFENCE = mavlink.MAV_SYS_STATUS_GEOFENCE
 
 
 FLOAT32_MAX = 3.4028234663852886e38
 
 
-_NOT_FLOAT = {"t_us", "armed", "mode", "landed", "in_takeoff", "in_landing", "battery_remaining_pct"}
+_NOT_FLOAT = {"t_us", "armed", "mode", "landed", "in_takeoff", "in_landing", "battery_remaining_pct",
+              "fence_present", "fence_enabled", "fence_report_only", "fence_breaches",
+              "fence_breach_count", "fence_breach_time_us"}
 _VECTORS = {"pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2", "rate_frd_rad_s", "motor_w_rad_s",
             "pos_sp_ned_m", "vel_sp_ned_m_s", "att_sp_rpy_rad", "home_ned_m"}
 _FLOAT_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f not in _NOT_FLOAT | _VECTORS)
@@ -121,9 +125,12 @@ def isa_pressure_hpa(alt_m: float) -> float:
 # --- builders --------------------------------------------------------------------------
 
 def sys_status(s: VehicleStatus, prearm_ok: bool, drop_rate_cpct: int, errors_comm: int):
-    health = SENSORS | HEALTHY_ABSENT | (PREARM if prearm_ok else 0)
+    present = GEOFENCE if s.fence_present else 0
+    enabled = present if (s.fence_enabled and not s.fence_report_only) else 0
+    fence_ok = 0 if (present and s.fence_enabled and s.fence_breaches) else GEOFENCE
+    health = SENSORS | fence_ok | (PREARM if prearm_ok else 0)
     return mavlink.MAVLink_sys_status_message(
-        SENSORS | PREARM, SENSORS | PREARM, health, 0,
+        SENSORS | PREARM | present, SENSORS | PREARM | enabled, health, 0,
         _int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX),
         _int(s.battery_a * 100.0, -1, INT16_MAX, -1),
         _int(s.battery_remaining_pct, -1, 100, -1),
@@ -257,3 +264,18 @@ def highres_imu(s: VehicleStatus):
         s.t_us, *acc, *s.rate_frd_rad_s, *mag, pressure, 0.0, alt, 20.0, 0x1FFF)
 
 
+def fence_status(s: VehicleStatus):
+    """FENCE_STATUS while the fence is enabled (as ArduPilot sends it), else None.
+    breach_type names one breach: the boundary (circle, item fences) before the altitude."""
+    if not s.fence_enabled:
+        return None
+    bits = s.fence_breaches
+    if bits & 6:
+        kind = mavlink.FENCE_BREACH_BOUNDARY
+    elif bits & 1:
+        kind = mavlink.FENCE_BREACH_MAXALT
+    else:
+        kind = mavlink.FENCE_BREACH_NONE
+    return mavlink.MAVLink_fence_status_message(
+        1 if bits else 0, min(s.fence_breach_count, UINT16_MAX), kind,
+        boot_ms(s.fence_breach_time_us), mavlink.FENCE_MITIGATE_NONE)
