@@ -11,6 +11,14 @@ the paper's cascade.  Paper frame inside; item positions are converted through f
   acceleration -- the setpoint moves, the cascade tracks it; reached within param2 metres
   (0: WP_RADIUS_M), then param1 s of hold; param4 a heading [deg] (NaN or 0: keep).
   NAV_LOITER_TIME: the same, param1 s there; NAV_LOITER_UNLIM: there, for ever.
+- Pass-through: a NAV_WAYPOINT with no hold whose next NAV item (DO_CHANGE_SPEED,
+  CONDITION_YAW and DO_JUMP looked through) is another NAV_WAYPOINT is not stopped at: the
+  setpoint slows to the corner speed and turns onto the next leg on a circular arc
+  (trajectory.plan_corner) that stays within PASS_BOUND_FRAC of the acceptance radius of
+  the waypoint, centripetal acceleration WP_ACC.  Reached when the vehicle is inside the
+  radius (or, missed wide, once past the corner's bisector after the arc: PX4's "passed"
+  rule); the next item starts at once and the arc carries on.  A hold, the last waypoint,
+  or a waypoint before a loiter, LAND, RTL, delay or DO_SET_HOME stops as before.
   NAV_DELAY and CONDITION_DELAY: hold where the vehicle is for param1 s (CONDITION_DELAY
   blocks here; ArduPilot would only delay the DO items after it).
 - NAV_LAND: to the point (lat/lon 0: here) at the current altitude, then LAND's descent;
@@ -33,12 +41,17 @@ from pymavlink.dialects.v20 import all as mavlink
 from . import frames
 from .flight_modes import LEASH_XY_M, LEASH_Z_M
 from .mission import MissionStore
+from .trajectory import plan_corner
 from .types import Estimate
 
 M = mavlink
 MAX_ITEMS_PER_TICK = 16       # DO items executed in one tick (a DO_JUMP loop cannot hang it)
 GOTO = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LOITER_UNLIM)
 WAIT = (M.MAV_CMD_NAV_DELAY, M.MAV_CMD_CONDITION_DELAY)
+NAV_KINDS = GOTO + WAIT + (M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_RETURN_TO_LAUNCH)
+PASS_BOUND_FRAC = 0.5         # a corner's arc within this share of the acceptance radius of
+                              # its waypoint: the rest is the vehicle's tracking margin
+SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW)   # do not end a leg
 ABS_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 REL_FRAMES = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
@@ -58,10 +71,40 @@ class AutoMode:
         self._auto_kind = None           # what the current item does, None: not started
         self._auto_psi = None            # a commanded heading (waypoint param4, CONDITION_YAW)
         self._auto_version = st.version
+        self._auto_replan()
+
+    def _auto_replan(self) -> None:
+        """Forget the setpoint's path (the next item is planned from where the setpoint is)."""
+        self._auto_path: list = []       # setpoint segments: ("line", xy, exit m/s) / ("arc", Corner, v)
+        self._auto_corner = None         # the current waypoint's corner, None: stop there
+        self._auto_carry = None          # (segments, leg start) handed from a passed waypoint
 
     # --- the API (through the mission protocol) ------------------------------------
     def _auto_check(self) -> str | None:
-        return None if self.mission.flyable() else "AUTO: no mission"
+        """Why the stored mission cannot be flown in AUTO (also an arming check in AUTO), or
+        None: there must be one, and every point it flies to must be within HOME_MAX_DIST of
+        the origin and, with the fence enabled, inside the fence (PX4's mission feasibility
+        check; the upload cannot know the origin or the fence at flight time)."""
+        st = self.mission
+        if not st.flyable():
+            return "AUTO: no mission"
+        if self._sample is None:
+            return None
+        est = self._sample.estimate
+        fence = self.fence() if self._fence_enabled() else None
+        for seq in range(st.first_seq(), len(st.mission)):
+            it = st.mission[seq]
+            if it.command not in GOTO + (M.MAV_CMD_NAV_LAND,):
+                continue
+            pos = self._item_pos(it, est)
+            reason = self._too_far(pos)
+            if reason:
+                return f"AUTO: mission item {seq}: {reason}"
+            if fence is not None:
+                bits, text = fence.breach(pos)
+                if bits:
+                    return f"AUTO: mission item {seq} outside the fence ({text})"
+        return None
 
     def mission_start(self, first: int | None = None) -> str | None:
         """MAV_CMD_MISSION_START: start or resume; does not restart a running mission."""
@@ -75,6 +118,7 @@ class AutoMode:
             if reason:
                 return reason
             self._auto_kind = None
+            self._auto_replan()
         if self.mode != "AUTO":
             return self.set_mode("AUTO")
         if st.state == M.MISSION_STATE_COMPLETE and not running:
@@ -86,6 +130,7 @@ class AutoMode:
         if reason is None:
             self._auto_kind = None           # re-plan from here
             self._auto_jumps = {}
+            self._auto_replan()
         return reason
 
     def mission_reset_jumps(self) -> None:
@@ -100,6 +145,7 @@ class AutoMode:
             self._auto_version = st.version
         self._auto_kind = None
         self._auto_psi = None
+        self._auto_replan()
         if self.armed:
             st.state = M.MISSION_STATE_ACTIVE
 
@@ -189,6 +235,8 @@ class AutoMode:
         self._auto_item = it
         self._auto_reached = False
         self._auto_hold_until = None
+        if c in NAV_KINDS:                   # a DO item keeps a passed waypoint's path
+            carry, self._auto_carry = self._auto_carry, None
         if c == M.MAV_CMD_NAV_TAKEOFF:
             self._auto_begin_takeoff(est, it)
             self._auto_target = (est.x_m, est.y_m, max(self._auto_target[2], est.z_m))
@@ -201,6 +249,7 @@ class AutoMode:
                 self._enter_mode("BRAKE")
                 self._auto_kind = None
                 return True
+            self._auto_plan_path(it, est, carry)
             if c == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(it.p4) and it.p4 != 0.0:
                 self._auto_psi = frames.paper_yaw_from_ned(math.radians(it.p4))
         elif c in WAIT:
@@ -223,6 +272,85 @@ class AutoMode:
             self._auto_do(it, est)
             self._auto_next()
         return True
+
+    # --- pass-through waypoints ------------------------------------------------------
+    def _auto_radius(self, it) -> float:
+        if it.command == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(it.p2) and it.p2 > 0.0:
+            return it.p2
+        return self.params["WP_RADIUS_M"]
+
+    def _auto_peek(self):
+        """The NAV item the mission flies after the current one, DO_JUMPs followed as they
+        will be (None: the end, or a DO item that ends the leg)."""
+        st = self.mission
+        seq, jumps = st.current + 1, dict(self._auto_jumps)
+        for _ in range(MAX_ITEMS_PER_TICK):
+            if seq >= len(st.mission):
+                return None
+            it = st.mission[seq]
+            if it.command == M.MAV_CMD_DO_JUMP:
+                done = jumps.get(seq, 0)
+                if it.p2 < 0 or done < it.p2:
+                    jumps[seq] = done + 1
+                    seq = int(it.p1)
+                else:
+                    seq += 1
+            elif it.command in SEE_THROUGH:
+                seq += 1
+            else:
+                return it if it.command in NAV_KINDS else None
+        return None
+
+    def _auto_plan_path(self, it, est: Estimate, carry) -> None:
+        """The setpoint's way to the current waypoint: what a passed waypoint left (the rest
+        of its arc), then a line to the target -- at rest, or into its corner's arc and on
+        towards the next waypoint when this one is passed through."""
+        segs, start = carry if carry is not None else ([], (self.traj.pos[0], self.traj.pos[1]))
+        tx, ty, _ = self._auto_target
+        corner = None
+        nxt = self._auto_peek()
+        hold = it.p1 if math.isfinite(it.p1) else 0.0
+        if (it.command == M.MAV_CMD_NAV_WAYPOINT and hold <= 0.0 and nxt is not None
+                and nxt.command == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(nxt.x)
+                and math.isfinite(nxt.y) and not (nxt.x == 0.0 and nxt.y == 0.0)):
+            nx, ny, nz = self._item_pos(nxt, est)
+            if not self._too_far((nx, ny, nz)):
+                corner = plan_corner(start, (tx, ty), (nx, ny), PASS_BOUND_FRAC * self._auto_radius(it),
+                                     self._wp_speeds()[0], self.params["WP_ACC"])
+        self._auto_corner = corner
+        if corner is None:
+            self._auto_path = list(segs) + [("line", (tx, ty), 0.0)]
+        else:
+            self._auto_path = list(segs) + [("line", corner.entry, corner.speed_m_s),
+                                            ("arc", corner, corner.speed_m_s),
+                                            ("line", (nx, ny), 0.0)]
+
+    def _auto_step_path(self, dt: float, speed: float, accel: float) -> None:
+        """Advance the horizontal setpoint along its path (one segment's step a tick)."""
+        path, t = self._auto_path, self.traj
+        while len(path) > 1:
+            kind, where, v = path[0]
+            if kind == "arc":
+                if t.step_arc(dt, where):
+                    path.pop(0)
+                return
+            reach = max(math.hypot(t.vel[0], t.vel[1]), v) * dt
+            if math.hypot(where[0] - t.pos[0], where[1] - t.pos[1]) > reach:
+                t.step_xy(dt, speed, accel, target=where, exit_speed_m_s=min(v, speed))
+                return
+            t.pos[0], t.pos[1] = where       # at the corner's entry: the arc takes over
+            path.pop(0)
+        if path:
+            t.step_xy(dt, speed, accel, target=path[0][1])
+        else:
+            t.step_xy(dt, speed, accel, target=self._auto_target[:2])
+
+    def _auto_corner_missed(self, est: Estimate) -> bool:
+        """The current waypoint's arc is flown and the vehicle is past its bisector."""
+        c = self._auto_corner
+        if c is None or any(kind == "arc" and where is c for kind, where, _ in self._auto_path):
+            return False
+        return c.passed((est.x_m, est.y_m))
 
     def _auto_do(self, it, est: Estimate) -> None:
         """The DO and CONDITION_YAW items: act at once."""
@@ -276,7 +404,10 @@ class AutoMode:
         h, up, dn = self._wp_speeds()
         tx, ty, tz = self._auto_target
         kind = self._auto_kind
-        self.traj.step_xy(dt, h, p["WP_ACC"], target=(tx, ty))
+        if kind == "goto":
+            self._auto_step_path(dt, h, p["WP_ACC"])
+        else:
+            self.traj.step_xy(dt, h, p["WP_ACC"], target=(tx, ty))
         self.traj.step_z(dt, up, dn, p["WP_ACC_Z"], target=tz)
         self.traj.leash((est.x_m, est.y_m, est.z_m), LEASH_XY_M, LEASH_Z_M)
         psi = getattr(self, "_auto_psi", None)
@@ -302,14 +433,16 @@ class AutoMode:
                 self._auto_next()
             return sp
         it = self._auto_item
-        radius = it.p2 if (it.command == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(it.p2)
-                           and it.p2 > 0.0) else p["WP_RADIUS_M"]
+        radius = self._auto_radius(it)
         if not self._auto_reached:
-            if math.dist((est.x_m, est.y_m, est.z_m), (tx, ty, tz)) < radius:
+            if (math.dist((est.x_m, est.y_m, est.z_m), (tx, ty, tz)) < radius
+                    or self._auto_corner_missed(est)):
                 self._auto_reached_now()
                 hold = it.p1 if math.isfinite(it.p1) and it.p1 > 0.0 else 0.0
                 self._auto_hold_until = t + int(hold * 1e6)
         if self._auto_reached and it.command != M.MAV_CMD_NAV_LOITER_UNLIM and t >= self._auto_hold_until:
+            if self._auto_corner is not None:     # passed through: the path goes on
+                self._auto_carry = (self._auto_path[:-1], self._auto_corner.exit)
             self._auto_next()
         return sp
 

@@ -12,10 +12,19 @@ The closing speed towards a target follows a square-root braking curve with a li
 near the target (ArduPilot's `sqrt_controller`): far away it is sqrt(2 a d), which brakes at
 exactly the acceleration limit a; inside d < a / k^2 it is k d, which settles without
 chattering.  Time is an argument (dt_s).
+
+Rounded corners (AUTO's pass-through waypoints): `plan_corner` fits a circular arc tangent
+to both legs at a waypoint, small enough that the arc stays within a given distance of the
+waypoint (and so of the legs), and the speed on it, sqrt(a R), keeps the centripetal
+acceleration at the limit a.  The setpoint runs the first leg towards the arc's entry with
+`step_xy(..., exit_speed_m_s=)` (the braking curve ends at that speed instead of at rest),
+then `step_arc` moves it along the arc at that speed, velocity and acceleration fed forward.
 """
 from __future__ import annotations
 
 import math
+
+from typing import NamedTuple
 
 from .frames import wrap_pi
 
@@ -23,6 +32,56 @@ NAN = math.nan
 CLOSING_GAIN_1_S = 2.0        # k of the linear part of the braking curve [1/s]
 ARRIVE_DIST_M = 1e-3          # closer than this, at rest: snapped onto the target
 ARRIVE_SPEED_M_S = 1e-2
+MIN_CORNER_SPEED_M_S = 0.3    # a corner slower than this is no pass-through: stop there
+MIN_TURN_RAD = 1e-3           # a smaller turn is straight on: no arc
+
+
+class Corner(NamedTuple):
+    """A rounded corner at a waypoint [paper frame x/y, m, m/s].  turn +1: left (about z up)."""
+    wp: tuple[float, float]          # the waypoint
+    entry: tuple[float, float]       # where the arc leaves the first leg
+    exit: tuple[float, float]        # where it joins the second
+    centre: tuple[float, float]
+    radius_m: float
+    turn: float
+    angle_rad: float                 # the heading change, 0..pi
+    speed_m_s: float                 # the speed on the arc
+    u_in: tuple[float, float]        # unit direction of the first leg
+    u_out: tuple[float, float]       # and of the second
+
+    def passed(self, xy: tuple[float, float]) -> bool:
+        """xy is beyond the waypoint's bisector (the line splitting the corner)."""
+        bx, by = self.u_in[0] + self.u_out[0], self.u_in[1] + self.u_out[1]
+        return (xy[0] - self.wp[0]) * bx + (xy[1] - self.wp[1]) * by > 0.0
+
+
+def plan_corner(start: tuple[float, float], wp: tuple[float, float], nxt: tuple[float, float],
+                bound_m: float, speed_m_s: float, accel_m_s2: float) -> Corner | None:
+    """The arc that turns from the leg start->wp onto wp->nxt, staying within bound_m of wp
+    (its mid-point is the nearest to wp, at R (1/cos(angle/2) - 1)); its ends at most the
+    rest of the first leg and half of the second leg (the next corner's share) from wp.
+    None when there is no pass-through: a leg too short, a reversal, too slow a corner."""
+    l1 = math.hypot(wp[0] - start[0], wp[1] - start[1])
+    l2 = math.hypot(nxt[0] - wp[0], nxt[1] - wp[1])
+    if l1 < 1e-6 or l2 < 1e-6 or bound_m <= 0.0:
+        return None
+    u1 = ((wp[0] - start[0]) / l1, (wp[1] - start[1]) / l1)
+    u2 = ((nxt[0] - wp[0]) / l2, (nxt[1] - wp[1]) / l2)
+    cross = u1[0] * u2[1] - u1[1] * u2[0]
+    angle = math.atan2(abs(cross), u1[0] * u2[0] + u1[1] * u2[1])
+    if angle < MIN_TURN_RAD:                         # straight on: no arc, full speed
+        return Corner(wp, wp, wp, wp, math.inf, 1.0, 0.0, speed_m_s, u1, u2)
+    half = 0.5 * angle
+    radius = min(bound_m / (1.0 / math.cos(half) - 1.0), min(l1, 0.5 * l2) / math.tan(half))
+    v = min(speed_m_s, math.sqrt(accel_m_s2 * radius))
+    if v < MIN_CORNER_SPEED_M_S:
+        return None
+    d = radius * math.tan(half)
+    turn = 1.0 if cross > 0.0 else -1.0
+    entry = (wp[0] - u1[0] * d, wp[1] - u1[1] * d)
+    centre = (entry[0] - turn * u1[1] * radius, entry[1] + turn * u1[0] * radius)
+    return Corner(wp, entry, (wp[0] + u2[0] * d, wp[1] + u2[1] * d), centre, radius, turn,
+                  angle, v, u1, u2)
 
 
 def closing_speed(dist_m: float, accel_m_s2: float, k_1_s: float = CLOSING_GAIN_1_S) -> float:
@@ -56,14 +115,19 @@ class Trajectory:
     def step_xy(self, dt_s: float, speed_m_s: float, accel_m_s2: float, *,
                 target: tuple[float, float] | None = None,
                 target_vel: tuple[float, float] = (0.0, 0.0),
-                vel_cmd: tuple[float, float] | None = None) -> None:
+                vel_cmd: tuple[float, float] | None = None,
+                exit_speed_m_s: float = 0.0) -> None:
         """Advance the horizontal setpoint by dt_s towards `target` (moving at target_vel)
-        or at `vel_cmd` (target None). Speed and acceleration limited."""
+        or at `vel_cmd` (target None). Speed and acceleration limited.  exit_speed_m_s > 0:
+        arrive at the target at that speed (a corner's entry) instead of at rest."""
         px, py = self.pos[0], self.pos[1]
         if target is not None:
             dx, dy = target[0] - px, target[1] - py
             dist = math.hypot(dx, dy)
-            s = min(speed_m_s, closing_speed(dist, accel_m_s2))
+            if exit_speed_m_s > 0.0:
+                s = min(speed_m_s, math.sqrt(exit_speed_m_s ** 2 + 2.0 * accel_m_s2 * dist))
+            else:
+                s = min(speed_m_s, closing_speed(dist, accel_m_s2))
             ux, uy = (dx / dist, dy / dist) if dist > 1e-9 else (0.0, 0.0)
             want = (ux * s + target_vel[0], uy * s + target_vel[1])
         else:
@@ -75,7 +139,7 @@ class Trajectory:
         px += 0.5 * (vx + nvx) * dt_s
         py += 0.5 * (vy + nvy) * dt_s
         arrived = False
-        if target is not None and target_vel == (0.0, 0.0):
+        if target is not None and target_vel == (0.0, 0.0) and exit_speed_m_s <= 0.0:
             if (math.hypot(target[0] - px, target[1] - py) < ARRIVE_DIST_M
                     and math.hypot(nvx, nvy) < ARRIVE_SPEED_M_S):
                 px, py, nvx, nvy, ax, ay = target[0], target[1], 0.0, 0.0, 0.0, 0.0
@@ -84,6 +148,33 @@ class Trajectory:
         self.vel[0], self.vel[1] = nvx, nvy
         self.acc[0], self.acc[1] = ax, ay
         self.arrived_xy = arrived
+
+    def step_arc(self, dt_s: float, c: Corner) -> bool:
+        """Move the horizontal setpoint along the corner's arc at its speed, from where the
+        setpoint is projected onto it; True (setpoint at the exit, on the second leg) when
+        the arc is done."""
+        v = c.speed_m_s
+        if c.angle_rad > 0.0:
+            rx, ry = self.pos[0] - c.centre[0], self.pos[1] - c.centre[1]
+            ex, ey = c.entry[0] - c.centre[0], c.entry[1] - c.centre[1]
+            start = math.atan2(ey, ex)
+            # (behind the entry, e.g. pulled back by the leash: counted from the entry)
+            done = max(0.0, c.turn * wrap_pi(math.atan2(ry, rx) - start))
+            done += v * dt_s / c.radius_m
+            if done < c.angle_rad:
+                phi = start + c.turn * done
+                cph, sph = math.cos(phi), math.sin(phi)
+                r = c.radius_m
+                self.pos[0], self.pos[1] = c.centre[0] + r * cph, c.centre[1] + r * sph
+                self.vel[0], self.vel[1] = -c.turn * v * sph, c.turn * v * cph
+                self.acc[0], self.acc[1] = -v * v / r * cph, -v * v / r * sph
+                self.arrived_xy = False
+                return False
+        self.pos[0], self.pos[1] = c.exit
+        self.vel[0], self.vel[1] = c.u_out[0] * v, c.u_out[1] * v
+        self.acc[0], self.acc[1] = 0.0, 0.0
+        self.arrived_xy = False
+        return True
 
     # --- vertical ------------------------------------------------------------------
     def step_z(self, dt_s: float, up_m_s: float, down_m_s: float, accel_m_s2: float, *,

@@ -190,12 +190,15 @@ def test_do_only_loop_holds_and_far_waypoint_brakes():
     e = c._sample.estimate
     assert c.armed and c.mode == "AUTO" and abs(e.z_m - 4.0) < 0.5 and math.hypot(e.x_m, e.y_m) < 0.5
     assert s.ep.handler_errors == 0
-    # a waypoint farther than HOME_MAX_DIST from the origin: not flown, BRAKE with a reason
+    # a waypoint farther than HOME_MAX_DIST from the origin: AUTO refused with the reason
     c.mission.replace(0, [])
     assert s.cmd(176, 1, 17)[0].result == M.MAV_RESULT_ACCEPTED
     assert upload(s, [item(0, 30000.0, 0.0, alt=4.0)])[0].type == M.MAV_MISSION_ACCEPTED
-    assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED
-    _, out = fly(s, 2.0)
-    assert c.mode == "BRAKE" and any("HOME_MAX_DIST" in m.text for m in of_type(out, "STATUSTEXT"))
+    ack, out = s.cmd(176, 1, 3)
+    assert ack.result != M.MAV_RESULT_ACCEPTED and c.mode == "BRAKE"
+    said = "".join(m.text for m in of_type(out, "STATUSTEXT"))        # chunked past 50 characters
+    assert "AUTO: mission item 0: target farther than HOME_MAX_DIST (20000 m)" in said, said
+    fly(s, 2.0)
+    assert c.mode == "BRAKE"                 # still holding where it was
     e = c._sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0
