@@ -203,3 +203,21 @@ def test_battery_critical_lands_and_stays_latched():
     assert f.c.set_mode("GUIDED") is None   # the user overrides: honoured, not retaken
     f.run(3.0)
     assert f.c.status().mode == "GUIDED"
+
+
+# --- the MAVLink side: which heartbeats count ---------------------------------------------
+
+def test_only_ground_station_heartbeats_feed_the_link_check():
+    from pymavlink.dialects.v20 import all as mavlink
+
+    from test_mavlink_fakes import Client, Rig
+
+    rig = Rig()
+    seen = []
+    rig.commander.gcs_heartbeat = lambda: seen.append(rig.t_us)
+    hb = lambda c, kind: rig.send(c.mav.heartbeat_encode(kind, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0), client=c)
+    hb(rig.gcs, mavlink.MAV_TYPE_GCS)                                    # QGC / MAVProxy, 255
+    hb(Client(sysid=245, compid=190, peer="sdk"), mavlink.MAV_TYPE_GCS)  # MAVSDK
+    hb(Client(sysid=1, compid=191, peer="cc"), mavlink.MAV_TYPE_ONBOARD_CONTROLLER)
+    hb(Client(sysid=2, compid=1, peer="uav"), mavlink.MAV_TYPE_QUADROTOR)
+    assert len(seen) == 2
