@@ -10,8 +10,10 @@ samples' t_us), every event is announced by a STATUSTEXT and shows in the heartb
 - Offboard stream (px4 profile, where GUIDED is PX4's OFFBOARD; PX4's COM_OF_LOSS_T): a
   streamed GUIDED target older than COM_OF_LOSS_T s while flying -> Hold (BRAKE) for
   COM_FAIL_ACT_T s, then COM_OBL_RC_ACT's mode (LAND by default).  When the stream
-  resumes while the failsafe still owns the mode, the vehicle goes back to OFFBOARD: the
-  mode the user chose (PX4 clears this failsafe when its condition clears).  The
+  resumes during the Hold, the vehicle goes back to OFFBOARD, the mode the user chose
+  (PX4's delayed-action hold ends when its condition clears).  Once the action has
+  fired it stays: PX4 makes the fallback mode the user's intended mode, so a stream that
+  comes back later does not take a landing vehicle back into OFFBOARD.  The
   ardupilot profile's GUIDED has ArduPilot's rule instead (guided.py: a velocity,
   acceleration or attitude target older than GUID_TIMEOUT stops and holds; a position
   target is held).
@@ -130,7 +132,7 @@ class Failsafes:
         fresh = t - self._offboard_t_us <= p["COM_OF_LOSS_T"] * 1e6
         fs = self.failsafe
         if fs is not None and fs.cause == "offboard":
-            if fresh and self.flying:
+            if fresh and self.flying and not fs.acted:
                 self.failsafe = None
                 self.message(SEV_INFO, "Offboard setpoints resumed: Offboard")
                 self._enter_mode("GUIDED")      # applies the pending target (guided.py)

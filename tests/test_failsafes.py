@@ -121,6 +121,8 @@ def test_offboard_stream_loss_holds_then_lands():
     f.run(0.3)
     assert f.c.status().mode == "LAND"
     assert said(texts(f), "Offboard lost: LAND")
+    stream_for(f, (5.0, 0.0, -5.0), 1.0)    # too late: the landing goes on
+    assert f.c.status().mode == "LAND"
     assert f.run(30.0, until=lambda s: not s.armed)
     assert math.hypot(f.ned()[0] - 5.0, f.ned()[1]) < 0.5
 
