@@ -18,6 +18,8 @@ style of auto_mode.py; the geometry is geofence.py's.  Paper frame; vehicle time
 - Arming is refused while the fence is enabled and the vehicle breaches it, or the
   fence cannot work (none selected, invalid items, margin too large); see geofence.py.
 - FENCE_ENABLE 0 (or MAV_CMD_DO_FENCE_ENABLE 0) clears any breach.
+- With the altitude fence on, an RTL returns at most FENCE_ALT_MAX - FENCE_MARGIN above
+  home (ArduPilot's mode_rtl caps RTL_ALT_M the same way).
 """
 from __future__ import annotations
 
@@ -130,6 +132,19 @@ class FenceMode:
             self._fence_new_breach(new_bits, ", ".join(texts), action)
         if mon.pending and self._fence_may_act():
             self._fence_act(action, with_text=True)
+        self._fence_cap_rtl(fence)
+
+    def _fence_cap_rtl(self, fence: Fence) -> None:
+        """ArduPilot's RTL under an altitude fence (mode_rtl.cpp, get_safe_alt_max): the
+        return altitude is at most FENCE_ALT_MAX - FENCE_MARGIN above home, so an RTL (the
+        breach action's or anyone's) never climbs to RTL_ALT_M through the fence.  Not below
+        half of FENCE_ALT_MAX (a margin as large as the fence would return at ground level)."""
+        if not fence.types & ALT_MAX:
+            return
+        lim = fence.limits
+        safe_z = self.home_pos[2] + max(lim.alt_max_m - lim.margin_m, 0.5 * lim.alt_max_m)
+        if self.rtl_z > safe_z:
+            self.rtl_z = safe_z
 
     def _fence_may_act(self) -> bool:
         mon = self._fence_mon
