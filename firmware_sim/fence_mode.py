@@ -18,8 +18,8 @@ style of auto_mode.py; the geometry is geofence.py's.  Paper frame; vehicle time
 - Arming is refused while the fence is enabled and the vehicle breaches it, or the
   fence cannot work (none selected, invalid items, margin too large); see geofence.py.
 - FENCE_ENABLE 0 (or MAV_CMD_DO_FENCE_ENABLE 0) clears any breach.
-- With the altitude fence on, an RTL returns at most FENCE_ALT_MAX - FENCE_MARGIN above
-  home (ArduPilot's mode_rtl caps RTL_ALT_M the same way).
+- With the altitude fence on, an RTL returns at most FENCE_ALT_MAX - 2 FENCE_MARGIN above
+  home (ArduPilot's mode_rtl caps RTL_ALT_M below the fence the same way).
 """
 from __future__ import annotations
 
@@ -136,13 +136,15 @@ class FenceMode:
 
     def _fence_cap_rtl(self, fence: Fence) -> None:
         """ArduPilot's RTL under an altitude fence (mode_rtl.cpp, get_safe_alt_max): the
-        return altitude is at most FENCE_ALT_MAX - FENCE_MARGIN above home, so an RTL (the
-        breach action's or anyone's) never climbs to RTL_ALT_M through the fence.  Not below
-        half of FENCE_ALT_MAX (a margin as large as the fence would return at ground level)."""
+        return altitude is capped below FENCE_ALT_MAX, so an RTL (the breach action's or
+        anyone's) never climbs to RTL_ALT_M through the fence.  The cap is FENCE_MARGIN
+        below the line where a breach clears (FENCE_ALT_MAX - 2 FENCE_MARGIN), so an RTL
+        from a breach clears it on the way rather than hovering at the clear line; not below
+        half of FENCE_ALT_MAX (a large margin would return at ground level)."""
         if not fence.types & ALT_MAX:
             return
         lim = fence.limits
-        safe_z = self.home_pos[2] + max(lim.alt_max_m - lim.margin_m, 0.5 * lim.alt_max_m)
+        safe_z = self.home_pos[2] + max(lim.alt_max_m - 2.0 * lim.margin_m, 0.5 * lim.alt_max_m)
         if self.rtl_z > safe_z:
             self.rtl_z = safe_z
 

@@ -100,11 +100,15 @@ def test_altitude_breach_rtl_names_the_altitude_and_lands_at_home():
     delay = t_breach - f.t_cross_s
     assert 0.0 <= delay < 0.05, delay
     # braked just above the line; RTL stayed below the fence (RTL_ALT_M 15 m is capped at
-    # FENCE_ALT_MAX - FENCE_MARGIN, as ArduPilot does) and the breach cleared there
+    # FENCE_ALT_MAX - 2 FENCE_MARGIN = 6 m) and the breach cleared on the way down, at
+    # FENCE_MARGIN inside, before the return
     assert max(up(p) for _, p in f.track) < 11.5
     t_clear = f.text_time("Fence breach cleared")
-    assert t_clear > t_breach
-    assert max(up(p) for t, p in f.track if t >= t_clear) < 8.1
+    assert t_breach < t_clear < f.text_time("RTL: home reached")
+    at_clear = next(p for t, p in f.track if t >= t_clear)
+    assert 7.7 < up(at_clear) < 8.0, at_clear
+    assert max(up(p) for t, p in f.track if t >= t_clear) < 8.0
+    assert min(up(p) for t, p in f.track if t_clear < t < f.text_time("RTL: home reached")) > 5.7
     assert horizontal(f.ned()) < 1.0
     s = f.c.status()
     assert s.fence_breaches == 0 and s.fence_breach_count == 1
