@@ -29,6 +29,7 @@ from .geofence import FENCE_PARAMS
 from .guided import GuidedMode, GuidedTarget
 from .land_detector import LandDetector
 from .mission import MissionStore
+from .rally import RALLY_PARAMS
 from .params import ParamStore
 from .trajectory import Trajectory, YawSlew
 from .types import AttitudeSetpoint, PositionSetpoint, SensorSample
@@ -50,7 +51,7 @@ class Commander(GuidedMode, FlightModes, AutoMode, Failsafes, FenceMode):
         on_reboot: called by reboot() for the host to reset the physics.
         guided_is_offboard: GUIDED behaves as PX4's OFFBOARD (the px4 profile): it needs a
         setpoint stream to enter, and losing the stream is a failsafe (failsafes.py)."""
-        missing = [d for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS if d.name not in params]
+        missing = [d for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS if d.name not in params]
         if missing:
             params.add(missing)
         if initial_mode not in MODES:

@@ -15,7 +15,10 @@ are converted through firmware_sim.frames before they get here.  Per mode:
   reposition, attitude targets; large steps go through the trajectory generator.
 - BRAKE: decelerate to a stop and hold there.
 - LAND: hold x/y, descend at LAND_SPD_HIGH_MS then LAND_SPD_MS, touch down.
-- RTL: climb to RTL_ALT_M, fly home, then LAND.
+- RTL: climb to RTL_ALT_M, fly home or to the nearest rally point (rally.py: ArduPilot
+  Copter's RALLY_LIMIT_KM / RALLY_INCL_HOME rule; at max(RTL altitude, rally altitude)),
+  then LAND there.  Phases: "climb" (set where RTL is entered; its first update chooses
+  the destination) -> "ascend" (climb in place) -> "return" -> "land".
 
 The mixin reads and writes the Commander's state (commander.py).
 """
@@ -24,6 +27,8 @@ from __future__ import annotations
 import math
 
 from .frames import paper_euler_from_ned, paper_rates_from_frd
+from .mission import RALLY
+from .rally import Destination, choose_destination, points_from_items
 from .types import NAN, AttitudeSetpoint, Estimate, PositionSetpoint
 
 BRAKE_ACCEL_M_S2 = 5.0        # BRAKE's deceleration (ArduCopter: 7.5 m/s^2), within 35 deg tilt
@@ -239,6 +244,25 @@ class FlightModes:
         return self._pos_setpoint()
 
     # --- RTL ------------------------------------------------------------------------
+    def _rtl_choose(self, est: Estimate) -> Destination:
+        """The first update of an RTL (phase "climb", as RTL is entered, from RTL mode or a
+        mission's NAV_RETURN_TO_LAUNCH): home or the nearest rally point (rally.py), from
+        here; the return altitude becomes max(the entry's, the rally point's)."""
+        p = self.params
+        allowed = None
+        if self._fence_enabled():          # AP_Rally::is_valid: inside an enabled fence
+            fence = self.fence()
+            allowed = lambda pos: fence.breach(pos)[0] == 0
+        points = points_from_items(self.mission.items[RALLY], self.origin, self.home[2], allowed)
+        dest = choose_destination((est.x_m, est.y_m), self.home_pos[:2], points,
+                                  p["RALLY_LIMIT_KM"], p["RALLY_INCL_HOME"] >= 1)
+        self.rtl_dest = dest
+        self.land_xy = (dest.x, dest.y)
+        if dest.point is not None:
+            self.rtl_z = max(self.rtl_z, dest.point.z)
+        self.rtl_phase = "ascend"
+        return dest
+
     def _run_rtl(self, est: Estimate, dt: float):
         if self.rtl_phase == "land" or not self.flying:
             self.rtl_phase = "land"
@@ -248,20 +272,22 @@ class FlightModes:
         if p["RTL_SPEED_MS"] > 0.0 and self._speed_h is None:
             h = p["RTL_SPEED_MS"]
         radius = p["WP_RADIUS_M"]
-        home = self.home_pos
         if self.rtl_phase == "climb":
+            self._rtl_choose(est)
+        dest = self.rtl_dest
+        if self.rtl_phase == "ascend":
             self.traj.step_xy(dt, h, p["WP_ACC"], target=self.rtl_xy)
             self.traj.step_z(dt, up, dn, p["WP_ACC_Z"], target=self.rtl_z)
             if abs(est.z_m - self.rtl_z) < radius and abs(self.traj.pos[2] - self.rtl_z) < 0.05:
                 self.rtl_phase = "return"
         if self.rtl_phase == "return":
-            self.traj.step_xy(dt, h, p["WP_ACC"], target=(home[0], home[1]))
+            self.traj.step_xy(dt, h, p["WP_ACC"], target=(dest.x, dest.y))
             self.traj.step_z(dt, up, dn, p["WP_ACC_Z"], target=self.rtl_z)
-            d_vehicle = math.hypot(est.x_m - home[0], est.y_m - home[1])
-            d_sp = math.hypot(self.traj.pos[0] - home[0], self.traj.pos[1] - home[1])
+            d_vehicle = math.hypot(est.x_m - dest.x, est.y_m - dest.y)
+            d_sp = math.hypot(self.traj.pos[0] - dest.x, self.traj.pos[1] - dest.y)
             if d_vehicle < radius and d_sp < 0.05:
                 self.rtl_phase = "land"
-                self.land_xy = (home[0], home[1])
-                self.message(6, "RTL: home reached, landing")
+                self.land_xy = (dest.x, dest.y)
+                self.message(6, f"RTL: {dest.name} reached, landing")
         self.yaw.step_rate(0.0, math.inf, dt)
         return self._pos_setpoint()
