@@ -281,3 +281,39 @@ def test_px4_offboard_stream_loss(resume):
             assert COM_FAIL_ACT_T_S - 0.1 < r["land_after_s"] < COM_FAIL_ACT_T_S + 0.5, r
             assert _horizontal(end, OFFBOARD_NED) < 0.5, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
+
+
+# --- 6. geofence: altitude breach in GUIDED (FENCE_ACTION 1) -> RTL -> landed and disarmed at home
+FENCE_ALT_MAX_M = 10.0               # FENCE_ALT_MAX's minimum
+FENCE_CLIMB_NED = (4.0, 3.0, -15.0)
+
+
+def _fence_altitude(v: Vehicle) -> dict:
+    v.set_params(FENCE_ENABLE=1, FENCE_TYPE=1, FENCE_ALT_MAX=FENCE_ALT_MAX_M, FENCE_ACTION=1,
+                 LAND_ALT_LOW_M=2.0, LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0)
+    v.set_mode("GUIDED")
+    v.arm()
+    v.takeoff(5.0)
+    v.position_ned(*FENCE_CLIMB_NED)              # up and away, through the ceiling
+    v.wait_for(lambda v: v.now()[1] == "RTL", 15.0, "RTL")
+    v.wait_for(lambda v: not v.now()[0], 40.0, "disarm")
+    t_cross = next(p[0] for p in v.lpos_log if -p[3] >= FENCE_ALT_MAX_M)
+    t_text = next(t for t, text in v.texts if text.startswith("Fence breach:"))
+    return dict(breach_after_s=t_text - t_cross, top_m=max(-p[3] for p in v.lpos_log))
+
+
+def test_fence_altitude_breach_returns_home_and_disarms():
+    runs = run_at_speeds(_fence_altitude, SPEEDS)
+    _report("fence altitude", runs)
+    for speed, (v, r) in runs.items():
+        assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
+                                (True, "RTL"), (False, "RTL")], speed
+        assert v.text_seen("Fence breach: altitude 10 m > 10 m: RTL")
+        assert v.text_seen("Fence breach cleared")
+        # seen as it crossed: within a LOCAL_POSITION_NED period (10 Hz) or two
+        assert -0.15 < r["breach_after_s"] < 0.3, (speed, r)
+        # braked just above the ceiling; the RTL did not climb to RTL_ALT_M (15 m) through it
+        assert FENCE_ALT_MAX_M < r["top_m"] < FENCE_ALT_MAX_M + 1.5, (speed, r)
+        end = v.position()
+        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+    _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
