@@ -18,7 +18,9 @@ the paper's cascade.  Paper frame inside; item positions are converted through f
   the waypoint, centripetal acceleration WP_ACC.  Reached when the vehicle is inside the
   radius (or, missed wide, once past the corner's bisector after the arc: PX4's "passed"
   rule); the next item starts at once and the arc carries on.  A hold, the last waypoint,
-  or a waypoint before a loiter, LAND, RTL, delay or DO_SET_HOME stops as before.
+  or a waypoint before a loiter, LAND, RTL, delay or DO_SET_HOME stops: reached (MISSION_ITEM_
+  REACHED) on entering the radius, but the hold counts, and the next item starts, only once
+  the setpoint is at rest on the point (STOP_DIST_M, STOP_SPEED_M_S).
   NAV_DELAY and CONDITION_DELAY: hold where the vehicle is for param1 s (CONDITION_DELAY
   blocks here; ArduPilot would only delay the DO items after it).
 - NAV_LAND: to the point (lat/lon 0: here) at the current altitude, then LAND's descent;
@@ -51,6 +53,8 @@ WAIT = (M.MAV_CMD_NAV_DELAY, M.MAV_CMD_CONDITION_DELAY)
 NAV_KINDS = GOTO + WAIT + (M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_RETURN_TO_LAUNCH)
 PASS_BOUND_FRAC = 0.5         # a corner's arc within this share of the acceptance radius of
                               # its waypoint: the rest is the vehicle's tracking margin
+STOP_DIST_M = 0.1             # a stop at a waypoint: the setpoint this close to it
+STOP_SPEED_M_S = 0.2          # and this slow
 SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW)   # do not end a leg
 ABS_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
 REL_FRAMES = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
@@ -345,6 +349,14 @@ class AutoMode:
         else:
             t.step_xy(dt, speed, accel, target=self._auto_target[:2])
 
+    def _auto_stopped(self) -> bool:
+        """A waypoint that is not passed through: the setpoint has come to rest on it (the
+        hold counts from then, and the next item starts no earlier)."""
+        t = self.traj
+        tx, ty, _ = self._auto_target
+        return (math.hypot(tx - t.pos[0], ty - t.pos[1]) < STOP_DIST_M
+                and math.hypot(t.vel[0], t.vel[1]) < STOP_SPEED_M_S)
+
     def _auto_corner_missed(self, est: Estimate) -> bool:
         """The current waypoint's arc is flown and the vehicle is past its bisector."""
         c = self._auto_corner
@@ -438,9 +450,12 @@ class AutoMode:
             if (math.dist((est.x_m, est.y_m, est.z_m), (tx, ty, tz)) < radius
                     or self._auto_corner_missed(est)):
                 self._auto_reached_now()
-                hold = it.p1 if math.isfinite(it.p1) and it.p1 > 0.0 else 0.0
-                self._auto_hold_until = t + int(hold * 1e6)
-        if self._auto_reached and it.command != M.MAV_CMD_NAV_LOITER_UNLIM and t >= self._auto_hold_until:
+        if self._auto_reached and self._auto_hold_until is None and (
+                self._auto_corner is not None or self._auto_stopped()):
+            hold = it.p1 if math.isfinite(it.p1) and it.p1 > 0.0 else 0.0
+            self._auto_hold_until = t + int(hold * 1e6)
+        if (self._auto_reached and self._auto_hold_until is not None
+                and it.command != M.MAV_CMD_NAV_LOITER_UNLIM and t >= self._auto_hold_until):
             if self._auto_corner is not None:     # passed through: the path goes on
                 self._auto_carry = (self._auto_path[:-1], self._auto_corner.exit)
             self._auto_next()
