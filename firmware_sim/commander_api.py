@@ -59,6 +59,9 @@ class VehicleStatus(NamedTuple):
     fence_breaches: int = 0           # FENCE_TYPE bits breached now (1 alt, 2 circle, 4 items)
     fence_breach_count: int = 0
     fence_breach_time_us: int = 0     # vehicle time of the last breach from none
+    # GUIDED flying to a target a command gave (DO_REPOSITION, a take-off's end), not a
+    # setpoint stream: PX4 shows that as Hold, not Offboard (identity.py)
+    guided_commanded: bool = False
 
 
 class CommanderAPI(Protocol):

@@ -63,4 +63,7 @@ def vehicle_status(self) -> VehicleStatus:
         battery_v=bv, battery_a=ba, battery_remaining_pct=self._remaining_pct(),
         battery_consumed_mah=self._consumed_mah,
         origin_lat_deg=self.origin[0], origin_lon_deg=self.origin[1], origin_alt_m=self.origin[2],
-        home_ned_m=frames.ned_from_paper(*self.home_pos), **fence)
+        home_ned_m=frames.ned_from_paper(*self.home_pos),
+        guided_commanded=(self.mode == "GUIDED" and self.takeoff_z is None
+                          and self.guided.kind == "pos" and not self.guided.streamed),
+        **fence)

@@ -17,6 +17,7 @@ LOCAL_POSITION_NED.
 from __future__ import annotations
 
 import concurrent.futures
+import struct
 import threading
 import time
 from typing import Callable, NamedTuple
@@ -160,7 +161,10 @@ class Vehicle:
         elif kind == "COMMAND_ACK":
             self.acks.append(m)
         elif kind == "PARAM_VALUE":
-            self.param_values[m.param_id] = m.param_value
+            value = m.param_value
+            if self.profile == "px4" and m.param_type == mavlink.MAV_PARAM_TYPE_INT32:
+                value = struct.unpack("<i", struct.pack("<f", value))[0]
+            self.param_values[m.param_id] = value
 
     def _on_statustext(self, m) -> None:
         """Texts longer than 50 characters come in chunks sharing a non-zero id."""
@@ -250,9 +254,12 @@ class Vehicle:
 
     def set_param(self, name: str, value: float) -> None:
         kind = mavlink.MAV_PARAM_TYPE_REAL32 if isinstance(value, float) else mavlink.MAV_PARAM_TYPE_INT32
+        wire = float(value)
+        if kind == mavlink.MAV_PARAM_TYPE_INT32 and self.profile == "px4":    # PX4 is bytewise
+            wire = struct.unpack("<f", struct.pack("<i", int(value)))[0]
         for _ in range(3):
             self.param_values.pop(name, None)
-            self.send("param_set_send", 1, 1, name.encode(), float(value), kind)
+            self.send("param_set_send", 1, 1, name.encode(), wire, kind)
             try:
                 got = self.wait_for(lambda v: name in v.param_values, 1.0, f"PARAM_VALUE {name}")
             except ScenarioFailed:

@@ -9,12 +9,9 @@
   flight (replacing the first fence), downloads it back, arms, takes off and goes
   (action.goto_location, a DO_REPOSITION) to a point outside: the vehicle breaches,
   switches to Return and ends disarmed at home.
-  Enabling: param.set_param_int("FENCE_ENABLE", 1) is tried first.  Against the px4
-  profile it fails today: MAVSDK encodes integers bytewise for a PX4 autopilot (1 goes
-  as the float 1.4e-45, and FENCE_TYPE 7 reads back as 1088421888) while the vehicle
-  C-casts them, so it answers PARAM_ERROR "FENCE_ENABLE: must be an integer" and MAVSDK
-  raises VALUE_OUT_OF_RANGE.  The session then sends MAV_CMD_DO_FENCE_ENABLE through
-  mavlink_direct, and the tests accept either way.
+  The fence is enabled with MAVSDK's param.set_param_int("FENCE_ENABLE", 1) and
+  FENCE_TYPE read back with get_param_int: MAVSDK encodes a PX4 autopilot's integers
+  bytewise, as the px4 profile does (params_protocol.py).
 - A pymavlink observer on a second link records what the vehicle did (modes, FENCE_STATUS,
   STATUSTEXT) and afterwards downloads the fence (MISSION_REQUEST_LIST, mission_type
   FENCE) to compare with what MAVSDK uploaded.
@@ -65,7 +62,6 @@ GOAL_NORTH_M = 45.0                          # the goto target, beyond the 20 m 
 SESSION = PREAMBLE + r'''
 from mavsdk.plugins.geofence import Geofence, GeofenceData, Polygon, Circle, Point, FenceType
 from mavsdk.plugins.param import Param, ParamError
-from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkMessage
 from mavsdk.plugins.action import ActionError
 from mavsdk.plugins.telemetry import FlightMode
 away, about_home, no_go = json.loads(sys.argv[2]), json.loads(sys.argv[3]), json.loads(sys.argv[7])
@@ -81,15 +77,10 @@ say(step="health_all_ok", ok=bool(until(tel.health_all_ok, 30)))
 geo.upload_geofence(polygon(away))
 try:
     prm.set_param_int("FENCE_ENABLE", 1)
-    say(step="set_param_int", ok=True)
-except ParamError as e:           # the px4 profile's C-cast integers (see the module doc)
+    say(step="set_param_int", ok=True, fence_type=prm.get_param_int("FENCE_TYPE"),
+        fence_enable=prm.get_param_int("FENCE_ENABLE"))
+except ParamError as e:
     say(step="set_param_int", ok=False, error=str(e))
-    ack = MavlinkDirect(system).send_command(MavlinkMessage(
-        message_name="COMMAND_LONG", target_system_id=1, target_component_id=1,
-        fields_json=json.dumps({"target_system": 1, "target_component": 1, "command": 207,
-                                "confirmation": 0, "param1": 1.0, "param2": 0, "param3": 0,
-                                "param4": 0, "param5": 0, "param6": 0, "param7": 0})))
-    say(step="do_fence_enable", result=json.loads(ack.fields_json).get("result"))
 try:
     act.arm()
     refused = None
@@ -244,9 +235,8 @@ def flown():
 def test_mavsdk_arming_refused_outside_the_fence(flown):
     steps, obs, rp, report = flown
     assert steps.get("autopilot", {}).get("ok") and steps.get("health_all_ok", {}).get("ok"), report
-    # MAVSDK's set_param_int, else MAV_CMD_DO_FENCE_ENABLE accepted (the module doc)
-    assert (steps.get("set_param_int", {}).get("ok")
-            or steps.get("do_fence_enable", {}).get("result") == mavlink.MAV_RESULT_ACCEPTED), report
+    # MAVSDK's integer parameters, bytewise for a PX4 autopilot
+    assert steps.get("set_param_int") == dict(ok=True, fence_type=7, fence_enable=1), report
     refused = steps.get("refused", {})
     assert refused.get("result") is not None and refused.get("armed") is False, report
     # the reason reaches MAVSDK's status_text as the vehicle says it (SAFETY.md, arming checks)

@@ -114,6 +114,32 @@ def test_px4_takeoff_with_nan_uses_mis_takeoff_alt():
     assert s.last["GLOBAL_POSITION_INT"].relative_alt == pytest.approx(3500, abs=300)
 
 
+def test_px4_reposition_flies_in_hold_and_a_stream_shows_offboard():
+    """MAVSDK's goto_location is a DO_REPOSITION: PX4 flies it in Hold (AUTO.LOITER), and a
+    Hold asked for meanwhile does not stop it; a setpoint stream is Offboard."""
+    hold, offboard = 4 << 16 | 3 << 24, 6 << 16
+    s = Stack(profile="px4")
+    s.run(1.0)
+    home = s.last["GLOBAL_POSITION_INT"]
+    assert s.cmd(400, 1)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    assert s.cmd(22, 0, 0, 0, NAN, NAN, NAN, home.alt / 1000.0 + 5.0)[0].result == mavlink.MAV_RESULT_ACCEPTED
+    s.run(8.0)
+    assert s.last["HEARTBEAT"].custom_mode == hold                   # Takeoff ends in Hold
+    lat, lon = home.lat + 900, home.lon                              # ~10 m north
+    ack, _ = s.cmd(mavlink.MAV_CMD_DO_REPOSITION, -1, 1, 0, NAN, lat / 1e7, lon / 1e7, home.alt / 1000.0 + 5.0)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED
+    s.run(1.0)
+    assert s.session.commander.mode == "GUIDED" and s.last["HEARTBEAT"].custom_mode == hold
+    assert s.cmd(176, 1, 4, 3)[0].result == mavlink.MAV_RESULT_ACCEPTED   # Hold again: no stop
+    s.run(8.0)
+    assert s.last["LOCAL_POSITION_NED"].x == pytest.approx(10.0, abs=0.5)
+    sp = lambda: s.send(s.gcs.mav.set_position_target_local_ned_encode(
+        0, 1, 1, mavlink.MAV_FRAME_LOCAL_NED, 0b0000_1111_1111_1000, 10.0, 5.0, -5.0,
+        0, 0, 0, 0, 0, 0, 0, 0))
+    s.run(0.5, every_tick=sp)
+    assert s.last["HEARTBEAT"].custom_mode == offboard
+
+
 def test_refusals_carry_the_commanders_reason():
     s = Stack()
     s.run(0.5)

@@ -154,6 +154,38 @@ def test_px4_alias():
     assert of_type(rig.poll(), "PARAM_VALUE")[0].param_value == pytest.approx(2.5)
 
 
+def _bits_as_float(i: int) -> float:
+    return struct.unpack("<f", struct.pack("<i", i))[0]
+
+
+def test_px4_integers_are_bytewise_ardupilot_c_cast():
+    """MAVSDK and QGC read a PX4 autopilot's integers from the float's bits; ArduPilot's are
+    C-cast.  Each profile answers and accepts its own form and names it in AUTOPILOT_VERSION."""
+    for profile, wire_10, wire_1, bit in (
+            ("px4", _bits_as_float(10), _bits_as_float(1), mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE),
+            ("ardupilot", 10.0, 1.0, mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)):
+        rig = Rig(profile=profile)
+        rig.send(rig.gcs.mav.param_request_read_encode(1, 1, b"DISARM_DELAY", -1))
+        v = of_type(rig.poll(), "PARAM_VALUE")[0]
+        assert v.param_type == INT32 and v.param_value == wire_10, profile
+        rig.send(rig.gcs.mav.param_set_encode(1, 1, b"DISARM_DELAY", wire_1, INT32))
+        echo = of_type(rig.poll(), "PARAM_VALUE")[0]
+        assert rig.params["DISARM_DELAY"] == 1 and echo.param_value == wire_1, profile
+        # floats are floats in both
+        rig.send(rig.gcs.mav.param_set_encode(1, 1, b"ATC_RLL_P", 5.5, REAL32))
+        assert of_type(rig.poll(), "PARAM_VALUE")[0].param_value == pytest.approx(5.5)
+        av = of_type(rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION),
+                     "AUTOPILOT_VERSION")[0]
+        other = (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+                 | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE) & ~bit
+        assert av.capabilities & bit and not av.capabilities & other, profile
+    # a C-cast 1.0 sent to the px4 profile is the int 1065353216: refused, old value kept
+    rig = Rig(profile="px4")
+    rig.send(rig.gcs.mav.param_set_encode(1, 1, b"DISARM_DELAY", 1.0, INT32))
+    out = rig.poll()
+    assert rig.params["DISARM_DELAY"] == 10 and of_type(out, "PARAM_ERROR")
+
+
 def test_store_grown_after_start_keeps_indices_dense():
     from firmware_sim.params import ParamDef
     rig = Rig()

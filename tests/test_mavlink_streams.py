@@ -119,7 +119,7 @@ def test_request_message_one_shot_to_requester_only():
 def test_autopilot_version_both_ways():
     rig = Rig()
     need = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
-            | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+            | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)  # ardupilot
     for out in (rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION),
                 rig.cmd(mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 1)):
         assert [m.get_type() for m, _ in out][:2] == ["COMMAND_ACK", "AUTOPILOT_VERSION"]

@@ -26,17 +26,17 @@ from .guided_item import guided_item
 from .identity import Identity
 from .missions import Missions
 from .outbox import SEVERITY_ERROR, SEVERITY_WARNING, Outbox
-from .params_protocol import ParamProtocol
+from .params_protocol import ParamProtocol, capability as params_capability
 from .setpoints import Setpoints
 from .streams import StreamScheduler
 
 STATE_CHECK_US = 10_000        # arming/mode changes made by the firmware itself show this fast
 NEVER = 2 ** 62
 
+# (and the profile's parameter encoding: params_protocol.capability)
 CAPABILITIES = (mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
-                | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
                 | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT)
@@ -228,7 +228,8 @@ class MavlinkEndpoint:
     # --- for the command handlers -----------------------------------------------------
     def change_mode(self, custom_mode: int, sub_mode: int | None = None) -> Outcome:
         status = self.commander.status()
-        mode, reason = self.identity.decode_mode(custom_mode, status.mode, sub_mode)
+        mode, reason = self.identity.decode_mode(custom_mode, status.mode, sub_mode,
+                                                 shown=self.identity.custom_mode(status))
         if mode is None:
             return Outcome(DENIED, reason)
         reason = self.commander.set_mode(mode)
@@ -282,7 +283,7 @@ class MavlinkEndpoint:
         major, minor, patch = SW_VERSION[self.identity.profile]
         version = major << 24 | minor << 16 | patch << 8 | mavlink.FIRMWARE_VERSION_TYPE_OFFICIAL
         return mavlink.MAVLink_autopilot_version_message(
-            CAPABILITIES, version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
+            CAPABILITIES | params_capability(self.identity.profile), version, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0,
             UID_BASE + self.identity.sysid)
 
     # --- handlers --------------------------------------------------------------------

@@ -121,13 +121,18 @@ class Identity:
             return ARDUCOPTER_MODE_NUMBERS[status.mode]
         if status.mode == "GUIDED" and status.in_takeoff:
             return px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_TAKEOFF)  # what PX4 shows while climbing
+        if status.mode == "GUIDED" and status.guided_commanded:
+            # PX4 flies a DO_REPOSITION (MAVSDK's goto_location) in Hold, not in Offboard
+            return px4_custom_mode(PX4_MAIN_AUTO, PX4_SUB_LOITER)
         return px4_custom_mode(*PX4_ENCODING[status.mode])
 
     def decode_mode(self, custom_mode: int, current_mode: str,
-                    sub_mode: int | None = None) -> tuple[str | None, str | None]:
+                    sub_mode: int | None = None, shown: int | None = None) -> tuple[str | None, str | None]:
         """(firmware mode, None) or (None, reason) for a custom mode from SET_MODE/DO_SET_MODE.
 
         For px4, `sub_mode` given separately (DO_SET_MODE param3) overrides the packed word.
+        `shown`: the custom_mode the heartbeat shows now; asking for it changes nothing (a
+        Hold asked for while a reposition flies in Hold does not stop it, as in PX4).
         """
         if self.profile == "ardupilot":
             mode = ARDUCOPTER_MODE_BY_NUMBER.get(custom_mode)
@@ -140,7 +145,7 @@ class Identity:
             main, sub = custom_mode & 0xFF, sub_mode & 0xFF
         if main != PX4_MAIN_AUTO:
             sub = 0                     # only AUTO has sub modes we know; others ignore it
-        if PX4_ENCODING[current_mode] == (main, sub):
+        if PX4_ENCODING[current_mode] == (main, sub) or (shown is not None and px4_split(shown) == (main, sub)):
             return current_mode, None   # re-entering the current mode changes nothing
         for m in PX4_MODES:
             if (m.main, m.sub) == (main, sub):

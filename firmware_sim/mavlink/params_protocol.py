@@ -11,11 +11,16 @@
   PILOT_TKOFF_ALT [cm] for ardupilot or MIS_TAKEOFF_ALT [m] for px4, each a scaled view of
   one of our parameters.  Setting either name updates both on the wire.
 
-Values travel as float32; integers are C-cast (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST).
+Values travel as float32.  Integers are encoded the way the profile's autopilot does it,
+because clients decide by the autopilot, not only by the capability bit: ArduPilot C-casts
+them (1 -> 1.0; MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST), PX4 sends the int32's bytes in
+the float field (1 -> 1.4e-45; PARAM_ENCODE_BYTEWISE), which MAVSDK and QGC always expect
+from a PX4 autopilot.  pymavlink has no helper for the bytewise form; struct does it.
 """
 from __future__ import annotations
 
 import math
+import struct
 from collections import OrderedDict
 from typing import NamedTuple
 
@@ -30,6 +35,8 @@ try:                                   # the commander's alias table (B2's modul
 except ImportError:                    # pragma: no cover - the table is optional
     PROFILE_ALIASES = {}
 
+INT_WIRE_TYPES = (mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_INT16, mavlink.MAV_PARAM_TYPE_INT32,
+                  mavlink.MAV_PARAM_TYPE_UINT8, mavlink.MAV_PARAM_TYPE_UINT16, mavlink.MAV_PARAM_TYPE_UINT32)
 MAX_BURST = 20                         # PARAM_VALUEs in one poll at most
 
 
@@ -43,10 +50,29 @@ def _wire_type(param_type: str) -> int:
     return mavlink.MAV_PARAM_TYPE_INT32 if param_type == PARAM_TYPE_INT else mavlink.MAV_PARAM_TYPE_REAL32
 
 
+BYTEWISE_PROFILES = ("px4",)
+
+
+def int_to_bytewise(value: int) -> float:
+    """An int32 carried in PARAM_VALUE's float field, bit for bit (PX4's encoding)."""
+    return struct.unpack("<f", struct.pack("<i", value))[0]
+
+
+def int_from_bytewise(wire: float) -> int:
+    return struct.unpack("<i", struct.pack("<f", wire))[0]
+
+
+def capability(profile: str) -> int:
+    """The AUTOPILOT_VERSION bit that names this profile's integer encoding."""
+    return (mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE if profile in BYTEWISE_PROFILES
+            else mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST)
+
+
 class ParamProtocol:
     def __init__(self, params: ParamStore, profile: str, outbox: Outbox):
         self._params = params
         self._profile = profile
+        self._bytewise = profile in BYTEWISE_PROFILES
         self._outbox = outbox
         self._table: list[WireParam] = []
         self._by_name: dict[str, int] = {}
@@ -82,8 +108,17 @@ class ParamProtocol:
         p = self._table[index]
         d = self._params.definition(p.internal)
         value = self._params[p.internal] * p.scale
+        if self._bytewise and d.type == PARAM_TYPE_INT:
+            value = int_to_bytewise(int(round(value)))
         return mavlink.MAVLink_param_value_message(
             p.name.encode("ascii"), value, _wire_type(d.type), len(self._table), index)
+
+    def _decode(self, msg, param_type: str) -> float:
+        """PARAM_SET's value as a number.  Bytewise profiles read an INT32 (or any integer
+        type the client names) from the float's bits."""
+        if self._bytewise and param_type == PARAM_TYPE_INT and msg.param_type in INT_WIRE_TYPES:
+            return float(int_from_bytewise(msg.param_value))
+        return float(msg.param_value)
 
     def _error(self, sender, name: str, index: int, code: int):
         return mavlink.MAVLink_param_error_message(
@@ -121,7 +156,8 @@ class ParamProtocol:
             return
         p = self._table[index]
         try:
-            self._params.set(p.internal, float(msg.param_value) / p.scale)
+            d = self._params.definition(p.internal)
+            self._params.set(p.internal, self._decode(msg, d.type) / p.scale)
         except ParamError as exc:
             # the unchanged value tells the client its set did not take
             self._outbox.add(self.value_message(index))

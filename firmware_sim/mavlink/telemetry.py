@@ -47,7 +47,7 @@ FLOAT32_MAX = 3.4028234663852886e38
 
 _NOT_FLOAT = {"t_us", "armed", "mode", "landed", "in_takeoff", "in_landing", "battery_remaining_pct",
               "fence_present", "fence_enabled", "fence_report_only", "fence_breaches",
-              "fence_breach_count", "fence_breach_time_us"}
+              "fence_breach_count", "fence_breach_time_us", "guided_commanded"}
 _VECTORS = {"pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2", "rate_frd_rad_s", "motor_w_rad_s",
             "pos_sp_ned_m", "vel_sp_ned_m_s", "att_sp_rpy_rad", "home_ned_m"}
 _FLOAT_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f not in _NOT_FLOAT | _VECTORS)
