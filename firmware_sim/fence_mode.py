@@ -6,7 +6,7 @@ style of auto_mode.py; the geometry is geofence.py's.  Paper frame; vehicle time
   A fence type (FENCE_TYPE: altitude, circle about home, item polygons/circles) is breached
   when the vehicle is on or beyond its line, and cleared once it is FENCE_MARGIN back
   inside (a hover at the line does not chatter breach/clear).
-- A new breach says so in a STATUSTEXT ("Fence breach: altitude 103 m > 100 m: RTL") and
+- A new breach says so in a STATUSTEXT ("Fence breach: altitude 103.0 m, max 100 m: RTL") and
   fires FENCE_ACTION once (0 report only, 1 RTL, 2 LAND; a vehicle landing in LAND is
   left landing).  Never while landed: a breach seen on the ground acts once airborne.
 - While breached, going FENCE_BACKUP_M farther beyond the altitude or the home circle is

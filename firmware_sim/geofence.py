@@ -213,10 +213,10 @@ class Fence:
         out: dict[int, tuple[float, str]] = {}
         types = self.types
         if types & ALT_MAX:
-            out[ALT_MAX] = (alt - lim.alt_max_m, f"altitude {alt:.0f} m > {lim.alt_max_m:.0f} m")
+            out[ALT_MAX] = (alt - lim.alt_max_m, f"altitude {alt:.1f} m, max {lim.alt_max_m:g} m")
         if types & CIRCLE:
             r = math.hypot(x - self.home_pos[0], y - self.home_pos[1])
-            out[CIRCLE] = (r - lim.radius_m, f"{r:.0f} m from home > {lim.radius_m:.0f} m")
+            out[CIRCLE] = (r - lim.radius_m, f"{r:.1f} m from home, max {lim.radius_m:g} m")
         if types & POLYGON:
             worst = max(self.zones, key=lambda zn: zone_outside_m(zn, x, y))
             d = zone_outside_m(worst, x, y)

@@ -124,7 +124,7 @@ def test_auto_arming_needs_a_mission_within_reach_and_the_fence(rig):
     rig.params.set("FENCE_ALT_MAX", 10.0)               # the waypoints at 10 m breach it
     rig.run()
     reason = rig.c.arm()
-    assert reason.startswith("AUTO: mission item 1 outside the fence (altitude 10 m > 10 m")
+    assert reason.startswith("AUTO: mission item 1 outside the fence (altitude 10.0 m, max 10 m")
     rig.params.set("FENCE_ENABLE", 0)
     rig.params.set("HOME_MAX_DIST", 25.0)               # item 2 is 28 m from home
     rig.run()

@@ -308,7 +308,7 @@ def test_fence_altitude_breach_returns_home_and_disarms():
     for speed, (v, r) in runs.items():
         assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
                                 (True, "RTL"), (False, "RTL")], speed
-        assert v.text_seen("Fence breach: altitude 10 m > 10 m: RTL")
+        assert v.text_seen("Fence breach: altitude 10.0 m, max 10 m: RTL")
         assert v.text_seen("Fence breach cleared")
         # seen as it crossed: within a LOCAL_POSITION_NED period (10 Hz) or two
         assert -0.15 < r["breach_after_s"] < 0.3, (speed, r)

@@ -7,6 +7,7 @@ vehicle did: the mode it flew, the STATUSTEXTs, where the breach was seen and wh
 from __future__ import annotations
 
 import math
+import re
 
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
@@ -20,6 +21,10 @@ from test_mavlink_fakes import of_type
 M = mavlink
 GEOFENCE = M.MAV_SYS_STATUS_GEOFENCE
 ALT, CIRCLE, ITEMS = 1, 2, 4
+
+
+def breach_texts(f) -> list[str]:
+    return [t for _, t in f.texts if t.startswith("Fence breach:")]
 
 
 class FenceFlight(Flight):
@@ -94,7 +99,7 @@ def test_altitude_breach_rtl_names_the_altitude_and_lands_at_home():
     assert f.sequence() == [(False, "STABILIZE"), (True, "GUIDED"), (True, "RTL"), (False, "RTL")]
     t_breach = f.text_time("Fence breach:")
     assert [t for _, t in f.texts if t.startswith("Fence breach:")] == \
-        ["Fence breach: altitude 10 m > 10 m: RTL"]
+        ["Fence breach: altitude 10.0 m, max 10 m: RTL"]
     assert f.modes[2][0] == t_breach                        # RTL at the tick of the text
     # seen within one position-loop period of the true crossing
     delay = t_breach - f.t_cross_s
@@ -121,7 +126,7 @@ def test_altitude_breach_land_lands_where_it_is():
     f.fly_until_disarmed()
     assert f.sequence() == [(False, "STABILIZE"), (True, "GUIDED"), (True, "LAND"), (False, "LAND")]
     t_breach = f.text_time("Fence breach: altitude")
-    assert f.text_time("Fence breach: altitude 10 m > 10 m: LAND") == t_breach
+    assert f.text_time("Fence breach: altitude 10.0 m, max 10 m: LAND") == t_breach
     at_breach = next(p for t, p in f.track if t >= t_breach)
     assert horizontal(at_breach) > 3.0                      # it was on its way out
     assert math.dist(f.ned()[:2], at_breach[:2]) < 1.5      # and landed there, not at home
@@ -133,7 +138,7 @@ def test_altitude_breach_report_only_keeps_the_mode_and_the_sys_status_enabled_b
     assert f.run(20.0, until=lambda s: up(s.pos_ned_m) > 14.8)
     f.run(2.0)
     assert f.sequence() == [(False, "STABILIZE"), (True, "GUIDED")]
-    assert [t for _, t in f.texts if "Fence" in t] == ["Fence breach: altitude 10 m > 10 m (report only)"]
+    assert [t for _, t in f.texts if "Fence" in t] == ["Fence breach: altitude 10.0 m, max 10 m (report only)"]
     s = f.c.status()
     assert s.mode == "GUIDED" and s.fence_breaches == ALT and s.fence_breach_count == 1
     assert s.fence_report_only and s.fence_enabled
@@ -164,7 +169,8 @@ def test_circle_breach_at_the_radius_then_rtl_home():
     f.fly_until_disarmed(120.0)
     assert f.sequence() == [(False, "STABILIZE"), (True, "GUIDED"), (True, "RTL"), (False, "RTL")]
     t_breach = f.text_time("Fence breach:")
-    assert f.text_time("Fence breach: 30 m from home > 30 m: RTL") == t_breach
+    assert f.text_time("Fence breach: 30.") == t_breach
+    assert re.fullmatch(r"Fence breach: 30\.\d m from home, max 30 m: RTL", breach_texts(f)[-1])
     assert 0.0 <= t_breach - f.t_cross_s < 0.05
     out = max(horizontal(p) for _, p in f.track)
     assert 30.0 < out < 30.0 + _braking_m(f) + 0.5, out      # braked, never near 40 m
@@ -245,8 +251,7 @@ def test_recovery_guided_back_inside_no_action_then_cleared_at_the_margin():
     f.c.set_position_target((40.0, 0.0, -5.0), None, None, None, None)
     assert f.run(20.0, until=lambda s: s.mode == "RTL")
     assert f.c.status().fence_breach_count == 2
-    assert [t for _, t in f.texts if t.startswith("Fence breach:")][-1] == \
-        "Fence breach: 30 m from home > 30 m: RTL"
+    assert re.fullmatch(r"Fence breach: 30\.\d m from home, max 30 m: RTL", breach_texts(f)[-1])
 
 
 def test_recovery_pilot_staying_outside_is_not_taken_over_until_the_backup_fence():
@@ -262,8 +267,7 @@ def test_recovery_pilot_staying_outside_is_not_taken_over_until_the_backup_fence
     assert f.run(20.0, until=lambda s: s.mode == "RTL")
     t_backup = f.modes[-1][0]
     assert f.t_cross_s is not None and 0.0 <= t_backup - f.t_cross_s < 0.15
-    assert [t for _, t in f.texts if t.startswith("Fence breach:")][-1] == \
-        "Fence breach: 40 m from home > 30 m: RTL"
+    assert re.fullmatch(r"Fence breach: 40\.\d m from home, max 30 m: RTL", breach_texts(f)[-1])
     assert f.c.status().fence_breach_count == 2
     f.fly_until_disarmed(120.0)
     assert horizontal(f.ned()) < 1.0
@@ -331,7 +335,7 @@ def test_do_fence_enable_and_fence_status_through_mavlink():
     c.set_position_target((0.0, 0.0, -15.0), None, None, None, None)
     out = s.run(6.0)
     texts = [m.text for m in of_type(out, "STATUSTEXT")]
-    assert "Fence breach: altitude 10 m > 10 m: RTL" in texts
+    assert "Fence breach: altitude 10.0 m, max 10 m: RTL" in texts
     assert s.last["HEARTBEAT"].custom_mode == 6                        # ArduCopter RTL
     fs = of_type(out, "FENCE_STATUS")[-1]
     assert fs.breach_status == 1 and fs.breach_count == 1

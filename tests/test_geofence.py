@@ -106,9 +106,9 @@ def test_altitude_and_circle_about_home_not_the_origin():
     fence = Fence([], HOME, home, Limits(types=ALT_MAX | CIRCLE, alt_max_m=100.0, radius_m=50.0))
     assert fence.types == ALT_MAX | CIRCLE       # no items: the item bit cannot act
     assert fence.breach(paper(100, 0, 104)) == (0, "")            # 99 m above home
-    assert fence.breach(paper(100, 0, 108)) == (ALT_MAX, "altitude 103 m > 100 m")
+    assert fence.breach(paper(100, 0, 108)) == (ALT_MAX, "altitude 103.0 m, max 100 m")
     assert fence.breach(paper(140, 0, 10))[0] == 0
-    assert fence.breach(paper(40, 0, 10)) == (CIRCLE, "60 m from home > 50 m")
+    assert fence.breach(paper(40, 0, 10)) == (CIRCLE, "60.0 m from home, max 50 m")
     out = fence.outside(paper(100, 30, 10))
     assert out[CIRCLE][0] == pytest.approx(-20.0) and out[ALT_MAX][0] == pytest.approx(-95.0)
 
