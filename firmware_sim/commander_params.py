@@ -97,5 +97,8 @@ PROFILE_ALIASES: dict[str, list[tuple[str, str, float]]] = {
         ("MPC_XY_CRUISE", "WP_SPD", 1.0),                # m/s
         ("MPC_LAND_SPEED", "LAND_SPD_MS", 1.0),          # m/s
         ("COM_DISARM_LAND", "LAND_DISARM_S", 1.0),       # s
+        ("COM_DL_LOSS_T", "FS_GCS_TIMEOUT", 1.0),        # s, data-link loss (failsafes.py)
+        ("GF_MAX_HOR_DIST", "FENCE_RADIUS", 1.0),        # m (geofence.py)
+        ("GF_MAX_VER_DIST", "FENCE_ALT_MAX", 1.0),       # m
     ],
 }

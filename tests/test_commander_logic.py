@@ -54,7 +54,10 @@ def rig():
 
 
 def test_parameter_names_fit_mavlink_and_aliases_point_at_real_names():
-    names = {d.name for d in COMMANDER_PARAMS}
+    from firmware_sim.failsafes import FAILSAFE_PARAMS
+    from firmware_sim.geofence import FENCE_PARAMS
+    from firmware_sim.rally import RALLY_PARAMS
+    names = {d.name for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS}
     assert all(len(n) <= 16 for n in names)
     assert {"PILOT_TKO_ALT_M", "WP_SPD", "LAND_SPD_MS", "RTL_ALT_M", "DISARM_DELAY", "BATT_CAPACITY"} <= names
     assert not names & {d.name for d in CASCADE_PARAMS}
