@@ -335,7 +335,7 @@ class AutoMode:
         while len(path) > 1:
             kind, where, v = path[0]
             if kind == "arc":
-                if t.step_arc(dt, where):
+                if t.step_arc(dt, where, speed):
                     path.pop(0)
                 return
             reach = max(math.hypot(t.vel[0], t.vel[1]), v) * dt

@@ -149,11 +149,11 @@ class Trajectory:
         self.acc[0], self.acc[1] = ax, ay
         self.arrived_xy = arrived
 
-    def step_arc(self, dt_s: float, c: Corner) -> bool:
-        """Move the horizontal setpoint along the corner's arc at its speed, from where the
-        setpoint is projected onto it; True (setpoint at the exit, on the second leg) when
-        the arc is done."""
-        v = c.speed_m_s
+    def step_arc(self, dt_s: float, c: Corner, speed_m_s: float = math.inf) -> bool:
+        """Move the horizontal setpoint along the corner's arc at its speed (or speed_m_s,
+        a lower speed set since it was planned), from where the setpoint is projected onto
+        it; True (setpoint at the exit, on the second leg) when the arc is done."""
+        v = min(c.speed_m_s, speed_m_s)
         if c.angle_rad > 0.0:
             rx, ry = self.pos[0] - c.centre[0], self.pos[1] - c.centre[1]
             ex, ey = c.entry[0] - c.centre[0], c.entry[1] - c.centre[1]

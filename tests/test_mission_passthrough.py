@@ -178,6 +178,19 @@ def test_step_arc_runs_the_arc_at_its_speed_and_leaves_along_leg_2(nxt):
     assert t.pos[2] == 5.0                                                  # vertical untouched
 
 
+def test_step_arc_slows_to_a_speed_lowered_since_it_was_planned():
+    c = plan_corner((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), 2.0, 5.0, ACC)
+    assert c.speed_m_s > 2.0
+    t = Trajectory()
+    t.reset((c.entry[0], c.entry[1], 0.0))
+    steps = 0
+    while not t.step_arc(DT, c, 1.0):               # a DO_CHANGE_SPEED to 1 m/s
+        steps += 1
+        assert math.hypot(*t.vel[:2]) == pytest.approx(1.0)
+    assert steps == pytest.approx(c.angle_rad * c.radius_m / (1.0 * DT), abs=1.0)
+    assert math.hypot(*t.vel[:2]) == pytest.approx(1.0)
+
+
 def test_step_arc_from_behind_the_entry_counts_from_the_entry():
     c = plan_corner((0.0, 0.0), (40.0, 0.0), (40.0, 40.0), 2.0, 5.0, ACC)
     t = Trajectory()
