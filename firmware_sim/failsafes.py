@@ -3,8 +3,8 @@ manual input.  Every threshold is a parameter, every delay counts in vehicle tim
 samples' t_us), every event is announced by a STATUSTEXT and shows in the heartbeat mode.
 
 - GCS link (ArduPilot's FS_GCS_*): once a ground station's HEARTBEAT has been seen, none
-  for FS_GCS_TIMEOUT s while armed -> FS_GCS_ENABLE's action (off by default, as in
-  ArduPilot): 1 RTL, 2 RTL unless flying a mission in AUTO, 3/4 RTL (no SmartRTL here),
+  for FS_GCS_TIMEOUT s while armed -> FS_GCS_ENABLE's action (off by default and then
+  silent, as in ArduPilot): 1 RTL, 2 RTL unless flying a mission in AUTO, 3/4 RTL (no SmartRTL here),
   5 LAND; landed, it disarms.  Regaining the link is announced and changes no mode (the
   vehicle stays in RTL/LAND until somebody picks another).
 - Offboard stream (px4 profile, where GUIDED is PX4's OFFBOARD; PX4's COM_OF_LOSS_T): a
@@ -104,14 +104,16 @@ class Failsafes:
 
     def _check_gcs(self) -> None:
         p, t = self.params, self._t_us
+        action = int(p["FS_GCS_ENABLE"])
+        if action == 0:
+            # off: not even a message, as ArduPilot.  (At a raised --speed a client's 1 Hz
+            # wall-clock heartbeat is many vehicle seconds apart: a message would be noise.)
+            self._gcs_lost = False
+            return
         seen = self._gcs_seen_us
         if seen is None or self._gcs_lost or t - seen <= p["FS_GCS_TIMEOUT"] * 1e6:
             return
         self._gcs_lost = True
-        action = int(p["FS_GCS_ENABLE"])
-        if action == 0:
-            self.message(SEV_WARNING, "GCS link lost (FS_GCS_ENABLE 0: no action)")
-            return
         if self.land_detector.landed and not self.flying:
             self.message(SEV_CRITICAL, "GCS link lost: disarmed on the ground")
             self._disarm("Disarmed: GCS failsafe")

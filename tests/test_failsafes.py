@@ -60,14 +60,17 @@ def test_gcs_loss_acts_after_the_timeout_and_regaining_keeps_the_mode(action, mo
     assert f.run(40.0, until=lambda s: not s.armed)
 
 
-def test_gcs_loss_off_by_default_only_says_so():
+def test_gcs_loss_off_by_default_does_nothing():
     f = Flight(FS_GCS_TIMEOUT=2.0)
     assert f.params["FS_GCS_ENABLE"] == 0
     f.takeoff(5.0)
     f.c.gcs_heartbeat()
     f.run(3.0)
     assert f.c.status().mode == "GUIDED"
-    assert said(texts(f), "GCS link lost (FS_GCS_ENABLE 0: no action)")
+    assert not said(texts(f), "GCS")
+    f.params.set("FS_GCS_ENABLE", 1)        # switched on while the link is down: acts
+    f.run(0.1)
+    assert f.c.status().mode == "RTL" and said(texts(f), "GCS link lost: RTL")
 
 
 def test_gcs_loss_on_the_ground_disarms():
