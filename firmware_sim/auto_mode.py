@@ -42,7 +42,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from . import frames
 from .flight_modes import LEASH_XY_M, LEASH_Z_M
-from .mission import MissionStore
+from .mission import REL_FRAMES, MissionStore, item_position_paper
 from .trajectory import plan_corner
 from .types import Estimate
 
@@ -56,8 +56,6 @@ PASS_BOUND_FRAC = 0.5         # a corner's arc within this share of the acceptan
 STOP_DIST_M = 0.1             # a stop at a waypoint: the setpoint this close to it
 STOP_SPEED_M_S = 0.2          # and this slow
 SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW)   # do not end a leg
-ABS_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT)
-REL_FRAMES = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
 
 class AutoMode:
@@ -173,17 +171,14 @@ class AutoMode:
     def _item_pos(self, it, est: Estimate) -> tuple[float, float, float]:
         """An item's point in the paper frame; lat/lon 0 or NaN: here; altitude NaN: this one."""
         here = not (math.isfinite(it.x) and math.isfinite(it.y)) or (it.x == 0.0 and it.y == 0.0)
-        if it.frame == M.MAV_FRAME_LOCAL_NED:
-            x, y, z = frames.paper_from_ned(it.x, it.y, it.z if math.isfinite(it.z) else 0.0)
-        else:
-            lat, lon = (self.origin[0], self.origin[1]) if here else (it.x, it.y)
-            alt = it.z if math.isfinite(it.z) else 0.0
-            if it.frame in REL_FRAMES:
-                alt += self.home[2]
-            x, y, z = frames.paper_from_ned(*frames.ned_from_global(lat, lon, alt, *self.origin))
+        if here:                             # its altitude still counts
+            at = (0.0, 0.0) if it.frame == M.MAV_FRAME_LOCAL_NED else self.origin[:2]
+            it = it._replace(x=at[0], y=at[1])
+        pos = item_position_paper(it, self.origin, self.home[2])
+        x, y, z = pos if pos is not None else (est.x_m, est.y_m, math.nan)
         if here:
             x, y = est.x_m, est.y_m
-        if not math.isfinite(it.z):
+        if not math.isfinite(z):
             z = est.z_m
         return (x, y, z)
 

@@ -1,8 +1,8 @@
 """The geofence: its parameters, its geometry and the breach test, in the local paper frame.
 
 Built from the stored fence items (MissionStore.items[FENCE]), home and the FENCE_*
-parameters; positions of items are converted once, through frames.py (the only module that
-flips signs or does geodesy).  Semantics follow ArduPilot's AC_Fence (Copter):
+parameters; positions of items are converted once, by mission.item_position_paper
+(through frames.py, the only module that flips signs or does geodesy).  Semantics follow ArduPilot's AC_Fence (Copter):
 
 - FENCE_TYPE bits: 1 maximum altitude above home (FENCE_ALT_MAX), 2 a circle of
   FENCE_RADIUS about home, 4 the polygons and circles of the fence items.  ArduPilot's
@@ -27,8 +27,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from . import frames
-from .mission import GLOBAL_FRAMES, Item
+from .mission import Item, item_position_paper
 from .params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
 M = mavlink
@@ -132,18 +131,8 @@ def zone_outside_m(zone: Zone, x: float, y: float) -> float:
 
 def _item_xy(item: Item, origin) -> tuple[float, float] | None:
     """An item's horizontal position in the paper frame, or None if it has none."""
-    if not (math.isfinite(item.x) and math.isfinite(item.y)):
-        return None
-    if item.frame in GLOBAL_FRAMES:
-        if abs(item.x) > 90.0 or abs(item.y) > 180.0:
-            return None
-        n, e, _ = frames.ned_from_global(item.x, item.y, origin[2], *origin)
-    elif item.frame == M.MAV_FRAME_LOCAL_NED:      # north/east [m] about the boot origin
-        n, e = item.x, item.y
-    else:
-        return None
-    x, y, _ = frames.paper_from_ned(n, e, 0.0)
-    return x, y
+    pos = item_position_paper(item, origin, origin[2])
+    return None if pos is None else (pos[0], pos[1])
 
 
 def zones_from_items(items: list[Item], origin) -> tuple[list[Zone], str | None]:

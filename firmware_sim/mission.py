@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
+from . import frames
+
 M = mavlink
 MISSION, FENCE, RALLY = M.MAV_MISSION_TYPE_MISSION, M.MAV_MISSION_TYPE_FENCE, M.MAV_MISSION_TYPE_RALLY
 TYPES = (MISSION, FENCE, RALLY)
@@ -30,13 +32,14 @@ MAX_ALT_M = 20000.0
 GLOBAL_FRAMES = (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                  M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 NAV_FRAMES = GLOBAL_FRAMES + (M.MAV_FRAME_LOCAL_NED,)
+REL_FRAMES = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 # commands that fly somewhere (need a position frame) / that only act or wait
 NAV_COMMANDS = frozenset({M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_UNLIM, M.MAV_CMD_NAV_LOITER_TIME,
                           M.MAV_CMD_NAV_RETURN_TO_LAUNCH, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_TAKEOFF,
                           M.MAV_CMD_NAV_DELAY})
 OTHER_COMMANDS = frozenset({M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_DO_JUMP, M.MAV_CMD_DO_SET_HOME,
                             M.MAV_CMD_CONDITION_DELAY, M.MAV_CMD_CONDITION_YAW})
-# fence and rally items are stored (they do not act yet)
+# fence and rally items (the geofence and RTL's rally points use them)
 TYPE_COMMANDS = {
     MISSION: NAV_COMMANDS | OTHER_COMMANDS,
     FENCE: frozenset({M.MAV_CMD_NAV_FENCE_RETURN_POINT, M.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
@@ -60,6 +63,28 @@ class Item(NamedTuple):
     y: float
     z: float            # altitude [m] (AMSL or above home, per frame); LOCAL_NED: down [m]
     autocontinue: int = 1
+
+
+def item_position_paper(item: Item, origin, home_alt_m: float) -> tuple[float, float, float] | None:
+    """An item's point in the paper frame (mission, fence and rally items alike): lat/lon
+    [deg] with the altitude AMSL (GLOBAL) or above home (RELATIVE_ALT), or north/east/down
+    [m] about the origin (LOCAL_NED).  None without a usable horizontal position (not
+    finite, lat/lon out of range, another frame); z is NaN when the altitude is not finite.
+    origin: (lat, lon, alt AMSL) of the local frame; home_alt_m: home's altitude AMSL."""
+    if not (math.isfinite(item.x) and math.isfinite(item.y)):
+        return None
+    alt_ok = math.isfinite(item.z)
+    if item.frame in GLOBAL_FRAMES:
+        if abs(item.x) > 90.0 or abs(item.y) > 180.0:
+            return None
+        alt = item.z + (home_alt_m if item.frame in REL_FRAMES else 0.0) if alt_ok else origin[2]
+        ned = frames.ned_from_global(item.x, item.y, alt, *origin)
+    elif item.frame == M.MAV_FRAME_LOCAL_NED:
+        ned = (item.x, item.y, item.z if alt_ok else 0.0)
+    else:
+        return None
+    x, y, z = frames.paper_from_ned(*ned)
+    return x, y, (z if alt_ok else math.nan)
 
 
 def item_from_message(msg) -> Item:

@@ -30,12 +30,10 @@ from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from . import frames
-from .mission import GLOBAL_FRAMES, Item
+from .mission import GLOBAL_FRAMES, Item, item_position_paper
 from .params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
 M = mavlink
-REL_FRAMES = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
 RALLY_PARAMS: list[ParamDef] = [
     ParamDef("RALLY_LIMIT_KM", F, 0.3, "km", 0.0, 1000.0,
@@ -68,17 +66,12 @@ def point_from_item(seq: int, item: Item, origin, home_alt_m: float) -> RallyPoi
     origin: (lat, lon, alt AMSL) of the local frame; home_alt_m: home's altitude AMSL."""
     if item.command != M.MAV_CMD_NAV_RALLY_POINT:
         return None
-    if not all(math.isfinite(v) for v in (item.x, item.y, item.z)):
+    if not math.isfinite(item.z) or (item.frame in GLOBAL_FRAMES and item.x == 0.0 and item.y == 0.0):
         return None
-    if item.frame in GLOBAL_FRAMES:
-        if abs(item.x) > 90.0 or abs(item.y) > 180.0 or (item.x == 0.0 and item.y == 0.0):
-            return None
-        alt = item.z + (home_alt_m if item.frame in REL_FRAMES else 0.0)
-        x, y, z = frames.paper_from_ned(*frames.ned_from_global(item.x, item.y, alt, *origin))
-    elif item.frame == M.MAV_FRAME_LOCAL_NED:
-        x, y, z = frames.paper_from_ned(item.x, item.y, item.z)
-    else:
+    pos = item_position_paper(item, origin, home_alt_m)
+    if pos is None:
         return None
+    x, y, z = pos
     return RallyPoint(seq, x, y, z)
 
 
