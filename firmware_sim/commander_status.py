@@ -49,7 +49,7 @@ def vehicle_status(self) -> VehicleStatus:
     in_landing = self.armed and self.flying and (
         self.mode == "LAND" or (self.mode == "RTL" and self.rtl_phase == "land")
         or self._auto_in_landing())
-    fence = self._fence_telemetry() if hasattr(self, "_fence_telemetry") else {}
+    fence = self._fence_telemetry()
     return VehicleStatus(
         t_us=self._t_us, armed=self.armed, mode=self.mode, landed=self.land_detector.landed,
         in_takeoff=self.armed and self.takeoff_z is not None, in_landing=in_landing,

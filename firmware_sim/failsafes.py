@@ -57,8 +57,8 @@ FAILSAFE_PARAMS: list[ParamDef] = [
 class Failsafe:
     """One active failsafe: why, the mode it set, since when [vehicle us]."""
 
-    def __init__(self, cause: str, mode: str, t_us: int, restore: str | None = None):
-        self.cause, self.mode, self.t_us, self.restore = cause, mode, t_us, restore
+    def __init__(self, cause: str, mode: str, t_us: int):
+        self.cause, self.mode, self.t_us = cause, mode, t_us
         self.acted = False          # offboard: the hold has given way to the action
 
 
@@ -96,11 +96,11 @@ class Failsafes:
         self._check_manual()
         self._check_battery()
 
-    def _take_over(self, cause: str, mode: str, text: str, restore: str | None = None) -> None:
+    def _take_over(self, cause: str, mode: str, text: str) -> None:
         self.message(SEV_CRITICAL, text)
         if mode != self.mode:
             self._enter_mode(mode)
-        self.failsafe = Failsafe(cause, mode, self._t_us, restore)
+        self.failsafe = Failsafe(cause, mode, self._t_us)
 
     def _check_gcs(self) -> None:
         p, t = self.params, self._t_us
@@ -128,7 +128,7 @@ class Failsafes:
         self._take_over("gcs", mode, f"GCS link lost: {mode}")
 
     def _check_offboard(self) -> None:
-        if not getattr(self, "guided_is_offboard", False):
+        if not self.guided_is_offboard:
             return
         p, t = self.params, self._t_us
         fresh = t - self._offboard_t_us <= p["COM_OF_LOSS_T"] * 1e6
@@ -150,7 +150,7 @@ class Failsafes:
                 and not fresh):
             delay = p["COM_FAIL_ACT_T"]
             mode = OFFBOARD_ACTION_MODES[int(p["COM_OBL_RC_ACT"])]
-            self._take_over("offboard", "BRAKE", f"Offboard lost: Hold, {mode} in {delay:g} s", "GUIDED")
+            self._take_over("offboard", "BRAKE", f"Offboard lost: Hold, {mode} in {delay:g} s")
 
     def _check_manual(self) -> None:
         if self._sticks_fresh():
