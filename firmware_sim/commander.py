@@ -40,18 +40,22 @@ NOT_ARMABLE = ("RTL", "LAND")
 MAX_TAKEOFF_ALT_M = 1000.0
 MAX_MESSAGES = 32
 
+# Every parameter table of the commander and its mixins; the Commander adds what a store
+# lacks, and a host that reads a parameter file first builds its store with all of them.
+COMMANDER_TABLES = COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS
+
 
 class Commander(GuidedMode, FlightModes, AutoMode, Failsafes, FenceMode):
     def __init__(self, params: ParamStore, home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
                  firmware=None, on_reboot: Callable[[], None] | None = None,
                  initial_mode: str = "STABILIZE", guided_is_offboard: bool = False):
-        """params: the firmware's store (COMMANDER_PARAMS are added if missing).
+        """params: the firmware's store (COMMANDER_TABLES are added if missing).
         home_*: the boot position, also the origin of the local NED frame [deg, deg, m AMSL].
         firmware: the Firmware whose cascade this commands (hover/max thrust, telemetry).
         on_reboot: called by reboot() for the host to reset the physics.
         guided_is_offboard: GUIDED behaves as PX4's OFFBOARD (the px4 profile): it needs a
         setpoint stream to enter, and losing the stream is a failsafe (failsafes.py)."""
-        missing = [d for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS if d.name not in params]
+        missing = [d for d in COMMANDER_TABLES if d.name not in params]
         if missing:
             params.add(missing)
         if initial_mode not in MODES:

@@ -11,10 +11,7 @@ import time
 import numpy as np
 
 from firmware_sim.airframe import TABLE_3_1
-from firmware_sim.commander import Commander
-from firmware_sim.commander_params import COMMANDER_PARAMS
-from firmware_sim.geofence import FENCE_PARAMS
-from firmware_sim.rally import RALLY_PARAMS
+from firmware_sim.commander import COMMANDER_TABLES, Commander
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.params import ParamStore
@@ -35,7 +32,7 @@ class SessionError(RuntimeError):
 def build_params() -> ParamStore:
     """Every parameter table the vehicle has, at its defaults (tuned gains)."""
     store = cascade_params("tuned")
-    for table in (COMMANDER_PARAMS, FENCE_PARAMS, RALLY_PARAMS, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
+    for table in (COMMANDER_TABLES, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
         store.add([d for d in table if d.name not in store])
     return store
 

@@ -89,3 +89,24 @@ def test_atomic_save_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch
         save_params(store, path)
     assert path.read_text() == before
     assert [p.name for p in tmp_path.iterdir()] == ["p.parm"]
+
+
+def test_a_saved_file_restores_every_parameter_of_the_vehicle(tmp_path):
+    """Every table the Commander adds (failsafes, fence, rally) is in the store before the
+    file is read, so a restart keeps their values instead of calling them unknown."""
+    from mavquad.session import Session
+    path = tmp_path / "vehicle.parm"
+    s = Session([], params_path=str(path))
+    try:
+        names = {d.name for d in s.params.definitions()}
+    finally:
+        s.close()
+    values = {"FS_GCS_ENABLE": 5, "COM_OF_LOSS_T": 2.5, "FENCE_ENABLE": 1, "RALLY_LIMIT_KM": 1.5}
+    assert set(values) <= names
+    path.write_text("".join(f"{k} {v}\n" for k, v in values.items()))
+    s = Session([], params_path=str(path))
+    try:
+        assert not s.warnings, s.warnings
+        assert {k: s.params[k] for k in values} == values
+    finally:
+        s.close()
