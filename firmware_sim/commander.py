@@ -236,8 +236,8 @@ class Commander(GuidedMode, FlightModes, AutoMode, Failsafes, FenceMode):
             return f"mode {self.mode} is not armable"
         if not self.land_detector.landed:
             return "not landed"
-        if self.mode == "AUTO" and self._auto_check():
-            return self._auto_check()
+        if self.mode == "AUTO" and (reason := self._auto_check()):
+            return reason
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, math.cos(e.phi_rad) * math.cos(e.theta_rad)))))
         if tilt > p["ARM_TILT_DEG"]:
             return f"tilted {tilt:.0f} deg (max {p['ARM_TILT_DEG']:.0f})"
@@ -312,8 +312,8 @@ class Commander(GuidedMode, FlightModes, AutoMode, Failsafes, FenceMode):
             return f"unknown mode {mode}"
         if mode == self.mode:
             return None
-        if mode == "AUTO" and self._auto_check():
-            return self._auto_check()
+        if mode == "AUTO" and (reason := self._auto_check()):
+            return reason
         if (mode == "STABILIZE" and self.armed and not self.land_detector.landed and not self._sticks_fresh()):
             return "STABILIZE needs manual control input"
         if (mode == "GUIDED" and self.guided_is_offboard
