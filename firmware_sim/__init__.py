@@ -1,0 +1,12 @@
+"""The flight controller: what would run on the board.  It reads sensor samples and a clock
+and writes motor commands and MAVLink messages; it imports nothing from `mavquad`.
+
+Packages, each importing only those listed before it (and the top-level modules):
+- (top level)  types, frames (the one frame conversion), params (the one table), airframe,
+               rate_group, firmware (the scheduler of the cascade), autopilot (the facade)
+- control/     the paper's cascade: PID, position loop, attitude loop, mixer, gains
+- nav/         trajectory generator, mission store and interpreter, geofence, rally points
+- modes/       one class per flight mode, its context, the registry per profile
+- commander/   arming, home, the mode arbiter, failsafes, fence monitor, telemetry snapshot
+- mavlink/     the MAVLink protocol layer: decoded messages in, messages out (no sockets)
+"""

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from .cascade import Cascade
-from .params import ParamStore
-from .rate_group import RateGroup
-from .types import AttitudeSetpoint, MotorCommand, PositionSetpoint, SensorSample
+from firmware_sim.control.cascade import Cascade
+from firmware_sim.params import ParamStore
+from firmware_sim.rate_group import RateGroup
+from firmware_sim.types import AttitudeSetpoint, MotorCommand, PositionSetpoint, SensorSample
 
 MOTORS_OFF = MotorCommand(0.0, 0.0, 0.0, 0.0)
 

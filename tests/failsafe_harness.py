@@ -26,7 +26,7 @@ from pymavlink import mavutil
 
 from firmware_sim.mavlink.identity import (ARDUCOPTER_MODE_BY_NUMBER, ARDUCOPTER_MODE_NUMBERS,
                                            PX4_MODES, PX4_ENCODING, px4_custom_mode, px4_split)
-from mavquad.run_process import RunProcess
+from mavquad.host.run_process import RunProcess
 
 mavlink = mavutil.mavlink
 STREAM_PERIOD_S = 0.1       # setpoint / stick streams: 10 Hz of vehicle time

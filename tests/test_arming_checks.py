@@ -8,8 +8,8 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
-from firmware_sim.gains import AXES, PRESETS, gain_inconsistency
-from firmware_sim.mission import FENCE, MISSION, Item
+from firmware_sim.control.gains import AXES, PRESETS, gain_inconsistency
+from firmware_sim.nav.mission import FENCE, MISSION, Item
 from test_commander_logic import HOME, Rig
 
 M = mavlink

@@ -9,11 +9,11 @@ import pytest
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.params import ParamError
 from firmware_sim.types import MotorCommand
-from mavquad import batch
-from mavquad.batch_metrics import batch_step_metrics
-from mavquad.metrics import step_metrics
-from mavquad.plant import Plant, PlantConfig
-from mavquad.sim import run_step
+from mavquad.sim import batch
+from mavquad.experiments.batch_metrics import batch_step_metrics
+from mavquad.experiments.metrics import step_metrics
+from mavquad.sim.plant import Plant, PlantConfig
+from mavquad.experiments.step import run_step
 
 COLUMNS = ("north_m", "east_m", "down_m", "vn_m_s", "ve_m_s", "vd_m_s", "roll_rad",
            "pitch_rad", "yaw_rad", "p_rad_s", "q_rad_s", "r_rad_s",
@@ -31,7 +31,7 @@ CASES = [
 
 
 def _batch_of(cases, model, duration_s):
-    from firmware_sim.gains import PRESETS
+    from firmware_sim.control.gains import PRESETS
     n = len(cases)
     names = set().union(*(PRESETS[c["gains"]] for c in cases))
     params = batch.batch_params(n, "tuned", {

@@ -6,12 +6,12 @@ import math
 import numpy as np
 from hypothesis import given, settings, strategies as st
 
-from firmware_sim import batch_cascade as bc
-from firmware_sim import mixer
-from firmware_sim.attitude_control import euler_rates
+from firmware_sim.control import batch_cascade as bc
+from firmware_sim.control import mixer
+from firmware_sim.control.attitude_control import euler_rates
 from firmware_sim.frames import wrap_pi
-from firmware_sim.pid import PID
-from firmware_sim.position_control import thrust_and_tilt
+from firmware_sim.control.pid import PID
+from firmware_sim.control.position_control import thrust_and_tilt
 from firmware_sim.types import VirtualInputs
 
 finite = st.floats(-1e3, 1e3, allow_nan=False)

@@ -5,8 +5,8 @@ import math
 import pytest
 
 from firmware_sim.rate_group import RateGroup, period_us, validate_rates
-from mavquad.clock import LockstepClock, RealTimeClock
-from mavquad.sim import run_step
+from mavquad.host.clock import LockstepClock, RealTimeClock
+from mavquad.experiments.step import run_step
 
 
 def test_rate_validation():

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from firmware_sim.airframe import TABLE_3_1
-from mavquad.sim import run_step
+from mavquad.experiments.step import run_step
 
 STANDARD_STEP = dict(to_ned=(1.0, 1.0, -11.0), to_yaw_rad=math.radians(30.0))
 
@@ -64,8 +64,8 @@ def test_yaw_steps_through_north_take_the_short_way():
 def test_a_gain_set_in_flight_acts_at_once():
     from firmware_sim.firmware import FixedSetpoint
     from firmware_sim.types import PositionSetpoint
-    from mavquad.plant import hover_state
-    from mavquad.vehicle import build_vehicle
+    from mavquad.sim.plant import hover_state
+    from mavquad.sim.vehicle import build_vehicle
     v = build_vehicle(FixedSetpoint(PositionSetpoint(x_m=1.0, y_m=0.0, z_m=10.0, psi_rad=0.0)))
     v.plant.reset(hover_state(0, 0, 10))
     for _ in range(200):

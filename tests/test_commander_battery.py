@@ -5,7 +5,7 @@ import pytest
 
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.params import ParamStore
-from mavquad.battery import BATTERY_PARAMS, Battery, BatteryConfig, cell_ocv_v, config_from_params
+from mavquad.sim.battery import BATTERY_PARAMS, Battery, BatteryConfig, cell_ocv_v, config_from_params
 
 HOVER_W = math.sqrt(TABLE_3_1.hover_w_sq)   # 340 rad/s
 

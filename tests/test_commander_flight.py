@@ -4,11 +4,11 @@ import math
 
 import pytest
 
-from firmware_sim.commander import Commander
+from firmware_sim.commander.commander import Commander
 from firmware_sim.frames import ned_from_paper
-from mavquad.battery import Battery, BatteryConfig
-from mavquad.plant import hover_state
-from mavquad.vehicle import build_vehicle, cascade_params
+from mavquad.sim.battery import Battery, BatteryConfig
+from mavquad.sim.plant import hover_state
+from mavquad.sim.vehicle import build_vehicle, cascade_params
 
 HOME = (47.397742, 8.545594, 488.0)
 PHYSICS_HZ = 400

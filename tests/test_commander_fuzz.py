@@ -4,7 +4,7 @@ import math
 
 from hypothesis import given, settings, strategies as st
 
-from firmware_sim.commander_api import MODES
+from firmware_sim.commander.api import MODES
 from firmware_sim.types import AttitudeSetpoint, PositionSetpoint
 from test_commander_logic import Rig
 

@@ -130,7 +130,7 @@ def test_alt_hold_and_loiter_sticks_are_body_relative_facing_west():
 def test_loiter_holds_position_against_wind():
     from firmware_sim.airframe import TABLE_3_1
     from dataclasses import replace
-    from mavquad.plant import PlantConfig
+    from mavquad.sim.plant import PlantConfig
     drag = replace(TABLE_3_1, kd_x_n_s_m=0.3, kd_y_n_s_m=0.3, kd_z_n_s_m=0.3)
     f = Flight(plant_kw=dict(airframe=drag, plant_config=PlantConfig(wind_xyz_m_s=(3.0, 0.0, 0.0))))
     f.takeoff(5.0)

@@ -1,5 +1,5 @@
 """Land detector: contact flag at once; low thrust + still for the trigger time; in air otherwise."""
-from firmware_sim.land_detector import LandDetector
+from firmware_sim.commander.land_detector import LandDetector
 
 HOVER = 14.6
 

@@ -4,11 +4,11 @@ import math
 
 import pytest
 
-from firmware_sim.commander import Commander
-from firmware_sim.commander_api import MODES, VehicleStatus
-from firmware_sim.commander_params import COMMANDER_PARAMS, PROFILE_ALIASES
+from firmware_sim.commander.commander import Commander
+from firmware_sim.commander.api import MODES, VehicleStatus
+from firmware_sim.commander.param_defs import COMMANDER_PARAMS, PROFILE_ALIASES
 from firmware_sim.firmware import Firmware
-from firmware_sim.param_table import CASCADE_PARAMS
+from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.params import ParamStore
 from firmware_sim.types import AttitudeSetpoint, Estimate, PositionSetpoint, SensorSample
 
@@ -54,9 +54,9 @@ def rig():
 
 
 def test_parameter_names_fit_mavlink_and_aliases_point_at_real_names():
-    from firmware_sim.failsafes import FAILSAFE_PARAMS
-    from firmware_sim.geofence import FENCE_PARAMS
-    from firmware_sim.rally import RALLY_PARAMS
+    from firmware_sim.commander.failsafes import FAILSAFE_PARAMS
+    from firmware_sim.nav.geofence import FENCE_PARAMS
+    from firmware_sim.nav.rally import RALLY_PARAMS
     names = {d.name for d in COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS}
     assert all(len(n) <= 16 for n in names)
     assert {"PILOT_TKO_ALT_M", "WP_SPD", "LAND_SPD_MS", "RTL_ALT_M", "DISARM_DELAY", "BATT_CAPACITY"} <= names

@@ -4,7 +4,7 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from firmware_sim.trajectory import Trajectory, YawSlew, closing_speed
+from firmware_sim.nav.trajectory import Trajectory, YawSlew, closing_speed
 
 DT = 0.02
 

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from firmware_sim.commander import Commander
+from firmware_sim.commander.commander import Commander
 from test_commander_flight import HOME, Flight
 
 

@@ -33,7 +33,7 @@ import pytest
 from pymavlink import mavutil
 
 from firmware_sim.mavlink.identity import px4_custom_mode, PX4_ENCODING
-from mavquad.run_process import RunProcess, free_udp_port
+from mavquad.host.run_process import RunProcess, free_udp_port
 from mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,

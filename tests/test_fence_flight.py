@@ -13,7 +13,7 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
-from firmware_sim.mission import FENCE, Item
+from firmware_sim.nav.mission import FENCE, Item
 from test_commander_flight import PHYSICS_HZ, Flight, HOME
 from test_mavlink_commander import Stack
 from test_mavlink_fakes import of_type

@@ -8,10 +8,10 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
-from firmware_sim.geofence import (ALT_MAX, CIRCLE, POLYGON, FENCE_PARAMS, Fence, Limits, Zone,
+from firmware_sim.nav.geofence import (ALT_MAX, CIRCLE, POLYGON, FENCE_PARAMS, Fence, Limits, Zone,
                                    point_in_polygon, polygon_signed_distance, zone_outside_m,
                                    zones_from_items)
-from firmware_sim.mission import FENCE, Item
+from firmware_sim.nav.mission import FENCE, Item
 
 M = mavlink
 HOME = (47.397742, 8.545594, 488.0)

@@ -7,7 +7,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from mavquad.session import Session
+from mavquad.host.session import Session
 from test_mavlink_fakes import Client, acks, of_type
 
 NAN = math.nan

@@ -7,7 +7,7 @@ import math
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim.commander_api import MODES, VehicleStatus
+from firmware_sim.commander.api import MODES, VehicleStatus
 from firmware_sim.mavlink import MAVLINK_PARAMS, MavlinkEndpoint
 from firmware_sim.params import PARAM_TYPE_FLOAT, PARAM_TYPE_INT, ParamDef, ParamStore
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim.commander_api import MODES
+from firmware_sim.commander.api import MODES
 from firmware_sim.mavlink.identity import (ARDUCOPTER_MODE_NUMBERS, PX4_ENCODING, Identity,
                                            px4_custom_mode)
 from test_mavlink_fakes import Client, Rig, acks, of_type

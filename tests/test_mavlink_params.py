@@ -153,8 +153,8 @@ def test_px4_alias():
     rig.send(rig.gcs.mav.param_request_read_encode(1, 1, b"MIS_TAKEOFF_ALT", -1))
     assert of_type(rig.poll(), "PARAM_VALUE")[0].param_value == pytest.approx(2.5)
     # QGC's PX4 safety page: data-link loss time and the geofence's distances
-    from firmware_sim.failsafes import FAILSAFE_PARAMS
-    from firmware_sim.geofence import FENCE_PARAMS
+    from firmware_sim.commander.failsafes import FAILSAFE_PARAMS
+    from firmware_sim.nav.geofence import FENCE_PARAMS
     rig.params.add([d for d in FAILSAFE_PARAMS + FENCE_PARAMS if d.name not in rig.params])
     for alias, ours, value in (("COM_DL_LOSS_T", "FS_GCS_TIMEOUT", 10.0), ("GF_MAX_HOR_DIST", "FENCE_RADIUS", 150.0),
                                ("GF_MAX_VER_DIST", "FENCE_ALT_MAX", 60.0)):

@@ -9,7 +9,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from mavquad.session import Session, SessionError
+from mavquad.host.session import Session, SessionError
 from test_mission_auto import HOME, Stack, fly, item, ll
 from test_mission_protocol import upload
 

@@ -10,7 +10,7 @@ import time
 
 from pymavlink import mavutil, mavwp
 
-from mavquad.run_process import RunProcess
+from mavquad.host.run_process import RunProcess
 from test_mission_files import HOME, home_first_rows, wpl_text
 from test_run_pymavlink import command, connect_udp, recv, wait_vehicle_heartbeat
 

@@ -3,7 +3,7 @@ import numpy as np
 from hypothesis import given, strategies as st
 
 from firmware_sim.airframe import TABLE_3_1 as AF
-from firmware_sim.mixer import allocate, mix, mix_unlimited
+from firmware_sim.control.mixer import allocate, mix, mix_unlimited
 from firmware_sim.types import MotorCommand, VirtualInputs
 
 B, L, D, W = AF.b_n_s2, AF.arm_m, AF.d_nm_s2, AF.max_w_sq

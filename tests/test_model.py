@@ -5,7 +5,7 @@ import numpy as np
 from hypothesis import given, settings, strategies as st
 
 from firmware_sim.airframe import TABLE_3_1, Airframe
-from mavquad.model import (constants_from_airframe, derivatives_full, derivatives_simplified,
+from mavquad.sim.model import (constants_from_airframe, derivatives_full, derivatives_simplified,
                            rk4_step, rk4_textbook, rotor_inputs)
 
 C = constants_from_airframe(TABLE_3_1)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from mavquad import paper
+from mavquad.experiments import paper
 from mavquad.cli import main
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -33,7 +33,7 @@ def test_tuned_meets_the_claim_and_the_paper_sets_are_reported(experiment):
 
 
 def test_figures_are_written(experiment, tmp_path):
-    from mavquad.paper_figures import write_figures
+    from mavquad.experiments.paper_figures import write_figures
     paths = write_figures(experiment, str(tmp_path))
     assert len(paths) == 5
     for p in paths:

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from firmware_sim.param_table import CASCADE_PARAMS
+from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.params import ParamDef, ParamError, ParamStore
 
 

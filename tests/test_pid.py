@@ -1,7 +1,7 @@
 """firmware_sim.pid: eq. 42 with derivative on measurement, anti-windup and limits."""
 import math
 
-from firmware_sim.pid import PID
+from firmware_sim.control.pid import PID
 
 
 def test_terms():

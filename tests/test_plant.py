@@ -6,7 +6,7 @@ import pytest
 
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.types import MotorCommand
-from mavquad.plant import Plant, PlantConfig, hover_state
+from mavquad.sim.plant import Plant, PlantConfig, hover_state
 
 HOVER_SQ = TABLE_3_1.hover_w_sq
 HOVER = MotorCommand(*[HOVER_SQ] * 4)
@@ -106,7 +106,7 @@ def test_bad_configuration_refused():
 
 def test_sim_parameters_drive_the_plant():
     from firmware_sim.params import ParamError, ParamStore
-    from mavquad.sim_params import SIM_PARAMS, bind_plant
+    from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
     params = ParamStore(SIM_PARAMS)
     p = Plant()
     bind_plant(params, p)

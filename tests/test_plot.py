@@ -7,8 +7,8 @@ from click.testing import CliRunner
 from pymavlink.dialects.v20 import common as mavlink2
 
 from mavquad.cli import main
-from mavquad.plotting import LogError, plot_log, read_tlog, _mission
-from mavquad.sim import run_step
+from mavquad.io.plotting import LogError, plot_log, read_tlog, _mission
+from mavquad.experiments.step import run_step
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

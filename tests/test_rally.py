@@ -6,8 +6,8 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim.frames import global_from_ned, paper_from_ned
-from firmware_sim.mission import MISSION, RALLY, Item
-from firmware_sim.rally import (RALLY_PARAMS, RallyPoint, choose_destination, nearest,
+from firmware_sim.nav.mission import MISSION, RALLY, Item
+from firmware_sim.nav.rally import (RALLY_PARAMS, RallyPoint, choose_destination, nearest,
                                 point_from_item, points_from_items)
 from test_commander_flight import HOME, Flight, alt
 

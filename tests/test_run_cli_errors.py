@@ -6,7 +6,7 @@ import subprocess
 
 import pytest
 
-from mavquad.run_process import run_command
+from mavquad.host.run_process import run_command
 
 
 def _run(*args, timeout=30):

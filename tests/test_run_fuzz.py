@@ -14,7 +14,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from mavquad.run_process import RunProcess
+from mavquad.host.run_process import RunProcess
 
 mavlink = mavutil.mavlink
 

@@ -7,8 +7,8 @@ import time
 
 from pymavlink import mavutil
 
-from mavquad.runtime import RunLoop
-from mavquad.tlog import TlogWriter
+from mavquad.host.runtime import RunLoop
+from mavquad.io.tlog import TlogWriter
 from mavquad.transports import open_link
 from pymavlink.dialects.v20 import all as mavlink
 

@@ -9,7 +9,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from mavquad.run_process import RunProcess, free_udp_port
+from mavquad.host.run_process import RunProcess, free_udp_port
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
                                 reason="MAVProxy is not installed")

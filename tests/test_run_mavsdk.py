@@ -17,7 +17,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from mavquad.run_process import RunProcess, free_udp_port
+from mavquad.host.run_process import RunProcess, free_udp_port
 from mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,

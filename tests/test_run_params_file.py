@@ -7,7 +7,7 @@ import pytest
 from pymavlink import mavparm
 
 from firmware_sim.params import PARAM_TYPE_FLOAT, PARAM_TYPE_INT, ParamDef, ParamStore
-from mavquad.param_file import ParamFile, ParamFileError, load_params, save_params
+from mavquad.io.param_file import ParamFile, ParamFileError, load_params, save_params
 
 
 def _store():
@@ -94,7 +94,7 @@ def test_atomic_save_keeps_the_old_file_when_writing_fails(tmp_path, monkeypatch
 def test_a_saved_file_restores_every_parameter_of_the_vehicle(tmp_path):
     """Every table the Commander adds (failsafes, fence, rally) is in the store before the
     file is read, so a restart keeps their values instead of calling them unknown."""
-    from mavquad.session import Session
+    from mavquad.host.session import Session
     path = tmp_path / "vehicle.parm"
     s = Session([], params_path=str(path))
     try:

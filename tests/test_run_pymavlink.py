@@ -17,7 +17,7 @@ import time
 import pytest
 from pymavlink import mavutil
 
-from mavquad.run_process import RunProcess, free_udp_port
+from mavquad.host.run_process import RunProcess, free_udp_port
 
 mavlink = mavutil.mavlink
 WAIT_S = 15.0

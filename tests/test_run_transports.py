@@ -10,7 +10,7 @@ import pytest
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import all as mavlink
 
-from mavquad.tlog import TlogWriter, tlog_path
+from mavquad.io.tlog import TlogWriter, tlog_path
 from mavquad.transports import LinkError, LinkURLError, open_link, parse_link_url
 from mavquad.transports.channel import Channel, signing_timestamp_now
 from mavquad.transports.stream import StreamWriter

@@ -1,5 +1,5 @@
 """`mavquad run`'s vehicle exposes the plant through SIM_* parameters, live."""
-from mavquad.session import Session
+from mavquad.host.session import Session
 
 
 def test_sim_parameters_reach_the_plant_of_a_run_session():

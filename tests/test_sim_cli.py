@@ -4,7 +4,7 @@ import math
 from click.testing import CliRunner
 
 from mavquad.cli import main
-from mavquad.flight_log import COLUMNS, read_csv
+from mavquad.io.flight_log import COLUMNS, read_csv
 
 REQUIRED = ("t_s, north_m, east_m, down_m, vn_m_s, ve_m_s, vd_m_s, roll_rad, pitch_rad, yaw_rad, "
             "p_rad_s, q_rad_s, r_rad_s, w1_rad_s, w2_rad_s, w3_rad_s, w4_rad_s, sp_north_m, "

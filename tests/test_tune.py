@@ -7,10 +7,10 @@ import pytest
 from click.testing import CliRunner
 
 from firmware_sim.airframe import TABLE_3_1
-from firmware_sim.gains import PRESETS, TUNED
-from mavquad import tune as tuning
+from firmware_sim.control.gains import PRESETS, TUNED
+from mavquad.experiments import tune as tuning
 from mavquad.cli import main
-from mavquad.param_file import read_param_file
+from mavquad.io.param_file import read_param_file
 
 SMALL = [tuning.Scenario("nominal", (1.0, 1.0, -11.0), math.radians(30.0)),
          tuning.Scenario("heavy", (1.0, 1.0, -11.0), math.radians(30.0), 1.2, 1.2, 4.0)]

@@ -26,10 +26,10 @@ sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
 
 from firmware_sim.firmware import FixedSetpoint  # noqa: E402
 from firmware_sim.types import AttitudeSetpoint, PositionSetpoint  # noqa: E402
-from mavquad.clock import LockstepClock, RealTimeClock, prepare_realtime  # noqa: E402
-from mavquad.plant import hover_state  # noqa: E402
-from mavquad.scheduler import Scheduler  # noqa: E402
-from mavquad.vehicle import build_vehicle  # noqa: E402
+from mavquad.host.clock import LockstepClock, RealTimeClock, prepare_realtime  # noqa: E402
+from mavquad.sim.plant import hover_state  # noqa: E402
+from mavquad.host.scheduler import Scheduler  # noqa: E402
+from mavquad.sim.vehicle import build_vehicle  # noqa: E402
 
 STEP_SP = PositionSetpoint(x_m=1.0, y_m=-1.0, z_m=11.0, psi_rad=-math.radians(30))
 
@@ -117,7 +117,7 @@ def main() -> None:
     print("== whole loop, default rates (physics 1000 Hz, attitude 400 Hz, position 50 Hz)")
     print(f"  real-time factor as fast as possible (median of 3 x 10 s)   {rtf:8.1f} x")
     print(f"  cost per physics tick incl. firmware                        {1e3 / rtf:8.2f} us")
-    from mavquad.batch import benchmark
+    from mavquad.sim.batch import benchmark
     rate = benchmark(1000, 2.0)
     print("== batch simulator (numpy, eq. 36, the cascade in array form)")
     print(f"  1,000 vehicles                                              {rate / 1e6:8.2f} M vehicle-steps/s")

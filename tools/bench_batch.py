@@ -12,8 +12,8 @@ import time
 import numpy as np
 
 from firmware_sim.airframe import TABLE_3_1
-from mavquad.batch import _constants, benchmark, rk4_stacked
-from mavquad.model import derivatives_full, rk4_step, rotor_inputs
+from mavquad.sim.batch import _constants, benchmark, rk4_stacked
+from mavquad.sim.model import derivatives_full, rk4_step, rotor_inputs
 
 
 def bare_rk4(n: int, steps: int, stacked: bool) -> float:

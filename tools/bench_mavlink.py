@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 from pymavlink import mavutil  # noqa: E402
 
-from mavquad.run_process import RunProcess, free_udp_port, run_command  # noqa: E402
+from mavquad.host.run_process import RunProcess, free_udp_port, run_command  # noqa: E402
 
 mavlink = mavutil.mavlink
 

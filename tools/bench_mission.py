@@ -32,7 +32,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from pymavlink.dialects.v20 import all as mavlink  # noqa: E402
 
 from firmware_sim import frames  # noqa: E402
-from mavquad.session import Session  # noqa: E402
+from mavquad.host.session import Session  # noqa: E402
 
 HOME = (47.397742, 8.545594, 488.0)
 ALT_M = 10.0

@@ -6,7 +6,7 @@ and the Markdown tables, into --out DIR.  Same as `mavquad paper --out DIR`.
 """
 import sys
 
-from mavquad.cli_paper import paper
+from mavquad.cli.paper import paper
 
 if __name__ == "__main__":
     sys.exit(paper.main(args=sys.argv[1:], prog_name="reproduce_paper.py", standalone_mode=True))

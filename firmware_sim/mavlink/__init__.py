@@ -26,7 +26,7 @@ Modules, one job each:
 - outbox.py          the send queue and STATUSTEXT (chunking, repeat hold-back)
 - param_defs.py      this layer's parameters (stream rates, list pace)
 """
-from .endpoint import MavlinkEndpoint, Sender
-from .param_defs import MAVLINK_PARAMS
+from firmware_sim.mavlink.endpoint import MavlinkEndpoint, Sender
+from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 
 __all__ = ["MavlinkEndpoint", "Sender", "MAVLINK_PARAMS"]

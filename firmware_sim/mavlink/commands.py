@@ -18,10 +18,10 @@ from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from .. import frames
-from ..params import ParamError
-from .outbox import SEVERITY_DEBUG, SEVERITY_INFO, SEVERITY_WARNING
-from .telemetry import global_position, origin_of
+from firmware_sim import frames
+from firmware_sim.params import ParamError
+from firmware_sim.mavlink.outbox import SEVERITY_DEBUG, SEVERITY_INFO, SEVERITY_WARNING
+from firmware_sim.mavlink.telemetry import global_position, origin_of
 
 RETRANSMIT_WINDOW_US = 3_000_000
 FORCE_CODES = (21196.0, 2989.0)       # MAVLink's magic force value and MAVProxy's

@@ -19,16 +19,17 @@ from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from ..params import ParamStore
-from . import ftp, telemetry
-from .commands import ACCEPTED, DENIED, REJECTED, Commands, Outcome
-from .guided_item import guided_item
-from .identity import Identity
-from .missions import Missions
-from .outbox import SEVERITY_ERROR, SEVERITY_WARNING, Outbox
-from .params_protocol import ParamProtocol, capability as params_capability
-from .setpoints import Setpoints
-from .streams import StreamScheduler
+from firmware_sim.params import ParamStore
+from firmware_sim.mavlink import ftp
+from firmware_sim.mavlink import telemetry
+from firmware_sim.mavlink.commands import ACCEPTED, DENIED, REJECTED, Commands, Outcome
+from firmware_sim.mavlink.guided_item import guided_item
+from firmware_sim.mavlink.identity import Identity
+from firmware_sim.mavlink.missions import Missions
+from firmware_sim.mavlink.outbox import SEVERITY_ERROR, SEVERITY_WARNING, Outbox
+from firmware_sim.mavlink.params_protocol import ParamProtocol, capability as params_capability
+from firmware_sim.mavlink.setpoints import Setpoints
+from firmware_sim.mavlink.streams import StreamScheduler
 
 STATE_CHECK_US = 10_000        # arming/mode changes made by the firmware itself show this fast
 NEVER = 2 ** 62

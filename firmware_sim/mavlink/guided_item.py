@@ -8,7 +8,7 @@ import math
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from .commands import GLOBAL_AMSL, GLOBAL_REL, Cmd, global_target
+from firmware_sim.mavlink.commands import GLOBAL_AMSL, GLOBAL_REL, Cmd, global_target
 
 FAR_M = 100_000.0
 

@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from ..commander_api import MODES, VehicleStatus
+from firmware_sim.commander.api import MODES, VehicleStatus
 
 PROFILES = ("ardupilot", "px4")
 AUTOPILOT_COMPID = mavlink.MAV_COMP_ID_AUTOPILOT1   # 1: QGC and MAVSDK need exactly this

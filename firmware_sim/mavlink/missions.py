@@ -25,8 +25,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from ..mission import MAX_ITEMS, MISSION, TYPES, MissionStore, check_item, item_from_message
-from .outbox import SEVERITY_INFO, SEVERITY_WARNING, Outbox
+from firmware_sim.nav.mission import MAX_ITEMS, MISSION, TYPES, MissionStore, check_item, item_from_message
+from firmware_sim.mavlink.outbox import SEVERITY_INFO, SEVERITY_WARNING, Outbox
 
 UINT16_MAX = 0xFFFF
 REQUEST_TIMEOUT_US = 500_000
@@ -196,7 +196,7 @@ class Missions:
 
     def set_current_command(self, seq: float, reset: float):
         """MAV_CMD_DO_SET_MISSION_CURRENT: param1 seq (-1: keep), param2 1 = reset jumps."""
-        from .commands import ACCEPTED, DENIED, Outcome
+        from firmware_sim.mavlink.commands import ACCEPTED, DENIED, Outcome
         if seq != seq or seq < 0:
             seq = self.store.current
         reason = self._set_current(int(seq))
@@ -207,7 +207,7 @@ class Missions:
         return Outcome(ACCEPTED) if reason is None else Outcome(DENIED, reason)
 
     def start(self, first: float, last: float):
-        from .commands import ACCEPTED, DENIED, REJECTED, Outcome
+        from firmware_sim.mavlink.commands import ACCEPTED, DENIED, REJECTED, Outcome
         fn = getattr(self._commander, "mission_start", None)
         if not self.store.flyable():
             return Outcome(DENIED, "no mission loaded")

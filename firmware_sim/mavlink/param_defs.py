@@ -3,8 +3,8 @@ of parameter lists.  The host adds `MAVLINK_PARAMS` to the store (`ParamStore.ad
 """
 from __future__ import annotations
 
-from ..params import PARAM_TYPE_FLOAT as F, ParamDef
-from .streams import STREAMS
+from firmware_sim.params import PARAM_TYPE_FLOAT as F, ParamDef
+from firmware_sim.mavlink.streams import STREAMS
 
 PARAM_LIST_RATE = "SR_PARAM_LIST"
 

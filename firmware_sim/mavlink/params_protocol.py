@@ -26,12 +26,12 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from ..params import PARAM_TYPE_INT, ParamError, ParamStore
-from .outbox import SEVERITY_WARNING, Outbox
-from .param_defs import PARAM_LIST_RATE
+from firmware_sim.params import PARAM_TYPE_INT, ParamError, ParamStore
+from firmware_sim.mavlink.outbox import SEVERITY_WARNING, Outbox
+from firmware_sim.mavlink.param_defs import PARAM_LIST_RATE
 
 try:                                   # the commander's alias table (B2's module)
-    from ..commander_params import PROFILE_ALIASES
+    from firmware_sim.commander.param_defs import PROFILE_ALIASES
 except ImportError:                    # pragma: no cover - the table is optional
     PROFILE_ALIASES = {}
 

@@ -20,9 +20,9 @@ import math
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from .. import frames
-from .outbox import SEVERITY_WARNING, Outbox
-from .telemetry import origin_of
+from firmware_sim import frames
+from firmware_sim.mavlink.outbox import SEVERITY_WARNING, Outbox
+from firmware_sim.mavlink.telemetry import origin_of
 
 POS_LIMIT_M = 100_000.0          # farther than any emulated flight: a bad value
 VEL_LIMIT_M_S = 100.0

@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from ..params import ParamStore
+from firmware_sim.params import ParamStore
 
 MIN_INTERVAL_US = 5_000          # 200 Hz: faster than any client needs, slower than a tick
 MAX_INTERVAL_US = 60_000_000     # one a minute

@@ -15,8 +15,8 @@ import math
 from pymavlink.dialects.v20 import all as mavlink
 from pymavlink.rotmat import Matrix3, Vector3
 
-from .. import frames
-from ..commander_api import VehicleStatus
+from firmware_sim import frames
+from firmware_sim.commander.api import VehicleStatus
 
 GRAVITY_M_S2 = 9.80665
 UINT16_MAX = 0xFFFF

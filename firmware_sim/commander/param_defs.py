@@ -1,0 +1,104 @@
+"""The commander's parameters: speeds, altitudes, delays, land detector, arming, battery.
+
+Names follow ArduCopter 4.7, which renamed its navigation parameters to SI units
+(WP_SPD in m/s replaced WPNAV_SPEED in cm/s, RTL_ALT_M replaced RTL_ALT in cm, and so on),
+so the names clients look for come with the units we use inside.  Where ArduPilot has no
+SI name the parameter has our own name, marked "(mavquad)" in its description.
+
+Older clients look for the pre-4.7 names in centimetres (QGC reads PILOT_TKOFF_ALT and
+RTL_ALT), and PX4 clients for MIS_TAKEOFF_ALT: `PROFILE_ALIASES` lists them as
+(alias, our name, scale: alias value = ours * scale) for the MAVLink layer to expose per
+profile if it wants to.  The commander reads only the names defined here.
+"""
+from __future__ import annotations
+
+from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
+
+COMMANDER_PARAMS: list[ParamDef] = [
+    # --- navigation speeds (GUIDED targets, take-off, RTL, BRAKE) ----------------------
+    ParamDef("WP_SPD", F, 5.0, "m/s", 0.1, 30.0,
+             "horizontal speed of GUIDED position targets and reposition"),
+    ParamDef("WP_SPD_UP", F, 2.5, "m/s", 0.1, 10.0, "climb speed of take-off and GUIDED targets"),
+    ParamDef("WP_SPD_DN", F, 1.5, "m/s", 0.1, 10.0, "descent speed of GUIDED targets"),
+    ParamDef("WP_ACC", F, 2.5, "m/s^2", 0.1, 10.0, "horizontal acceleration limit of the trajectory"),
+    ParamDef("WP_ACC_Z", F, 2.5, "m/s^2", 0.1, 10.0, "vertical acceleration limit of the trajectory"),
+    ParamDef("WP_RADIUS_M", F, 0.5, "m", 0.05, 100.0,
+             "a target counts as reached when the vehicle is this close (RTL, take-off)"),
+    ParamDef("NAV_YAW_RATE", F, 90.0, "deg/s", 5.0, 720.0,
+             "(mavquad) slew rate of commanded headings"),
+    ParamDef("GUID_TIMEOUT", F, 3.0, "s", 0.1, 60.0,
+             "velocity, acceleration and attitude targets older than this are replaced by a stop"),
+    # --- pilot (STABILIZE, ALT_HOLD, LOITER, POSHOLD) ----------------------------------
+    ParamDef("PILOT_SPD_UP", F, 2.5, "m/s", 0.1, 10.0, "climb rate at full throttle stick"),
+    ParamDef("PILOT_SPD_DN", F, 1.5, "m/s", 0.1, 10.0, "descent rate at zero throttle stick"),
+    ParamDef("PILOT_ACC_Z", F, 2.5, "m/s^2", 0.1, 10.0, "vertical acceleration of stick climbs"),
+    ParamDef("PILOT_TKO_ALT_M", F, 2.5, "m", 0.5, 500.0,
+             "take-off altitude above home when NAV_TAKEOFF gives none"),
+    ParamDef("PILOT_Y_RATE", F, 90.0, "deg/s", 5.0, 720.0, "yaw rate at full yaw stick"),
+    ParamDef("PILOT_TILT_DEG", F, 30.0, "deg", 5.0, 70.0,
+             "(mavquad) roll/pitch at full stick in STABILIZE and ALT_HOLD"),
+    ParamDef("THR_DZ_FRAC", F, 0.05, "", 0.0, 0.3,
+             "(mavquad) throttle dead zone about mid stick (climb-rate modes), fraction of travel"),
+    ParamDef("LOIT_SPEED_MS", F, 5.0, "m/s", 0.1, 30.0, "LOITER/POSHOLD speed at full stick"),
+    ParamDef("LOIT_ACC_MAX_M", F, 2.5, "m/s^2", 0.1, 10.0, "LOITER/POSHOLD acceleration limit"),
+    ParamDef("MAN_TIMEOUT", F, 1.0, "s", 0.1, 30.0,
+             "(mavquad) manual-control input older than this counts as lost (sticks centred, "
+             "STABILIZE in flight switches to LAND)"),
+    # --- RTL and LAND ---------------------------------------------------------------
+    ParamDef("RTL_ALT_M", F, 15.0, "m", 0.0, 500.0,
+             "RTL return altitude above home (0: return at the current altitude)"),
+    ParamDef("RTL_SPEED_MS", F, 0.0, "m/s", 0.0, 30.0, "RTL horizontal speed (0: WP_SPD)"),
+    ParamDef("LAND_SPD_MS", F, 0.5, "m/s", 0.1, 5.0, "final descent rate below LAND_ALT_LOW_M"),
+    ParamDef("LAND_SPD_HIGH_MS", F, 0.0, "m/s", 0.0, 10.0,
+             "descent rate above LAND_ALT_LOW_M (0: WP_SPD_DN)"),
+    ParamDef("LAND_ALT_LOW_M", F, 10.0, "m", 0.0, 100.0, "height above home where the final descent starts"),
+    ParamDef("LAND_DISARM_S", F, 2.0, "s", 0.0, 60.0,
+             "(mavquad) delay from touchdown in LAND / RTL to disarming"),
+    ParamDef("DISARM_DELAY", I, 10, "s", 0, 127,
+             "armed and landed without trying to fly for this long disarms (0: never)"),
+    # --- land detector --------------------------------------------------------------
+    ParamDef("LAND_DET_THR", F, 0.6, "", 0.05, 1.0,
+             "(mavquad) land detector: thrust demand below this fraction of hover counts as low"),
+    ParamDef("LAND_DET_VZ", F, 0.3, "m/s", 0.01, 2.0,
+             "(mavquad) land detector: vertical speed below this counts as still"),
+    ParamDef("LAND_DET_TIME", F, 1.0, "s", 0.0, 10.0,
+             "(mavquad) land detector: low thrust and still for this long means landed"),
+    # --- arming ---------------------------------------------------------------------
+    ParamDef("ARMING_CHECK", I, 1, "", 0, 1, "1: run the pre-arm checks; 0: skip them (as forced)"),
+    ParamDef("ARM_TILT_DEG", F, 25.0, "deg", 1.0, 90.0,
+             "(mavquad) pre-arm: refuse when tilted more than this"),
+    ParamDef("MOT_SPIN_ARM", F, 0.1, "", 0.0, 0.5,
+             "thrust while armed on the ground, fraction of hover thrust"),
+    # --- battery (what the firmware believes about the pack) --------------------------
+    ParamDef("BATT_CAPACITY", F, 5000.0, "mAh", 0.0, 1e6,
+             "pack capacity for the remaining-charge estimate (0: unknown)"),
+    ParamDef("BATT_ARM_VOLT", F, 14.4, "V", 0.0, 100.0, "pre-arm: refuse below this voltage (0: off)"),
+    ParamDef("BATT_LOW_VOLT", F, 14.0, "V", 0.0, 100.0, "low-battery failsafe voltage (0: off)"),
+    ParamDef("BATT_CRT_VOLT", F, 13.2, "V", 0.0, 100.0, "critical-battery failsafe voltage (0: off)"),
+    ParamDef("BATT_LOW_TIMER", F, 10.0, "s", 0.0, 120.0,
+             "the voltage must stay below a failsafe level this long"),
+    ParamDef("BATT_FS_LOW_ACT", I, 2, "", 0, 2, "low-battery action: 0 none, 1 LAND, 2 RTL"),
+    ParamDef("BATT_FS_CRT_ACT", I, 1, "", 0, 2, "critical-battery action: 0 none, 1 LAND, 2 RTL"),
+    ParamDef("HOME_MAX_DIST", F, 20000.0, "m", 10.0, 100000.0,
+             "(mavquad) DO_SET_HOME refuses a home farther than this from the local origin"),
+]
+
+# (alias, our name, scale): alias value = our value * scale. For a profile's MAVLink layer.
+PROFILE_ALIASES: dict[str, list[tuple[str, str, float]]] = {
+    "ardupilot": [
+        ("PILOT_TKOFF_ALT", "PILOT_TKO_ALT_M", 100.0),   # cm, ArduCopter <= 4.6
+        ("RTL_ALT", "RTL_ALT_M", 100.0),                 # cm
+        ("WPNAV_SPEED", "WP_SPD", 100.0),                # cm/s
+        ("LAND_SPEED", "LAND_SPD_MS", 100.0),            # cm/s
+    ],
+    "px4": [
+        ("MIS_TAKEOFF_ALT", "PILOT_TKO_ALT_M", 1.0),     # m
+        ("RTL_RETURN_ALT", "RTL_ALT_M", 1.0),            # m
+        ("MPC_XY_CRUISE", "WP_SPD", 1.0),                # m/s
+        ("MPC_LAND_SPEED", "LAND_SPD_MS", 1.0),          # m/s
+        ("COM_DISARM_LAND", "LAND_DISARM_S", 1.0),       # s
+        ("COM_DL_LOSS_T", "FS_GCS_TIMEOUT", 1.0),        # s, data-link loss (failsafes.py)
+        ("GF_MAX_HOR_DIST", "FENCE_RADIUS", 1.0),        # m (geofence.py)
+        ("GF_MAX_VER_DIST", "FENCE_ALT_MAX", 1.0),       # m
+    ],
+}

@@ -1,0 +1,114 @@
+"""The `mavquad` command (click). Sub-commands import their heavy modules lazily so that
+`mavquad run` reaches its first heartbeat quickly."""
+from __future__ import annotations
+
+import math
+
+import click
+
+from firmware_sim.control.gains import PRESETS
+
+
+def _floats(text: str, counts: tuple[int, ...], what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"{what} must be comma-separated numbers, got {text!r}") from None
+    if len(values) not in counts:
+        raise click.BadParameter(f"{what} needs {' or '.join(map(str, counts))} numbers, got {len(values)}")
+    if not all(math.isfinite(v) for v in values):
+        raise click.BadParameter(f"{what} must be finite")
+    return values
+
+
+def _speed(text: str) -> float | None:
+    if text == "max":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise click.BadParameter(f"speed must be a positive number or 'max', got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise click.BadParameter("speed must be a positive number or 'max'")
+    return value
+
+
+@click.group()
+@click.version_option(package_name="mavquad")
+def main() -> None:
+    """mavquad: a MAVLink quadrotor flight-controller emulator (the PID cascade of
+    'Research on PID Control of Quadrotor Drones Based on MATLAB')."""
+
+
+@main.command()
+@click.option("--to", "to_text", required=True, metavar="N,E,D[,YAW_DEG]",
+              help="setpoint, local NED metres (down negative above ground), optional yaw in degrees")
+@click.option("--from", "from_text", default="0,0,-10", show_default=True, metavar="N,E,D",
+              help="start position, at rest in hover (NED metres)")
+@click.option("--duration", type=click.FloatRange(min=0.01, max=3600.0), required=True,
+              help="vehicle seconds to fly")
+@click.option("--gains", type=click.Choice(list(PRESETS)), default="tuned", show_default=True)
+@click.option("--model", type=click.Choice(["full", "simplified"]), default="full", show_default=True,
+              help="full = eq. 36, simplified = eq. 39")
+@click.option("--speed", "speed_text", default="max", show_default=True, metavar="X|max",
+              help="pace at X times real time, or as fast as possible")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--log", "log_path", type=click.Path(dir_okay=False, writable=True), default=None,
+              help="write the 100 Hz flight log here (CSV)")
+@click.option("--wind", "wind_text", default="0,0,0", show_default=True, metavar="N,E,D",
+              help="constant wind [m/s, NED]; acts through --drag")
+@click.option("--drag", "drag_text", default="0,0,0", show_default=True, metavar="KX,KY,KZ",
+              help="drag K_D of eq. 13 [N s/m] (0 = the paper's simplified case)")
+@click.option("--turbulence", type=click.FloatRange(min=0.0, max=20.0), default=0.0, show_default=True,
+              help="turbulence standard deviation [m/s], seeded by --seed")
+def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, wind_text,
+        drag_text, turbulence):
+    """Fly a setpoint step headless and print per-axis step-response figures."""
+    to = _floats(to_text, (3, 4), "--to")
+    start = _floats(from_text, (3,), "--from")
+    speed = _speed(speed_text)
+    if to[2] > 0 or start[2] > 0:
+        raise click.BadParameter("down must be <= 0: the ground is at down = 0")
+    wind = _floats(wind_text, (3,), "--wind")
+    drag = _floats(drag_text, (3,), "--drag")
+    if min(drag) < 0:
+        raise click.BadParameter("--drag must be >= 0")
+    from dataclasses import replace
+
+    from firmware_sim import frames
+    from firmware_sim.airframe import TABLE_3_1
+
+    from mavquad.sim.plant import PlantConfig
+    from mavquad.experiments.step import format_summary, run_step
+    yaw = math.radians(to[3]) if len(to) == 4 else 0.0
+    airframe = replace(TABLE_3_1, kd_x_n_s_m=drag[0], kd_y_n_s_m=drag[1], kd_z_n_s_m=drag[2])
+    config = PlantConfig(model=model, wind_xyz_m_s=frames.paper_from_ned(*wind),
+                         turbulence_sigma_m_s=turbulence)
+    result = run_step(tuple(to[:3]), yaw, from_ned=tuple(start), duration_s=duration, gains=gains,
+                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config)
+    if log_path:
+        with open(log_path, "w", newline="") as f:
+            result.log.write_csv(f)
+    click.echo(f"gains {gains}, model {model}, {duration:g} s from {start} to {to}")
+    click.echo(format_summary(result))
+
+
+def _register_optional_commands() -> None:
+    """Commands that live in their own modules (added as they exist)."""
+    import importlib
+    for module, name in (("mavquad.cli.run", "run"), ("mavquad.cli.paper", "paper"),
+                         ("mavquad.cli.paper", "plot"), ("mavquad.cli.paper", "tune"),
+                         ("mavquad.cli.mission", "mission")):
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as exc:
+            if exc.name != module:
+                raise
+            continue
+        main.add_command(getattr(mod, name))
+
+
+_register_optional_commands()
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,3 @@
+from mavquad.cli import main
+
+main()

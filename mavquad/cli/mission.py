@@ -1,0 +1,64 @@
+"""`mavquad mission check FILE`: validate a QGC WPL 110 or .plan file with the vehicle's own
+upload rule and print what AUTO would fly (mission_report.py does the work)."""
+from __future__ import annotations
+
+import math
+
+import click
+
+
+@click.group()
+def mission() -> None:
+    """Mission files (QGC WPL 110, QGC .plan)."""
+
+
+@mission.command()
+@click.argument("path", metavar="FILE", type=click.Path(exists=True, dir_okay=False))
+@click.option("--profile", type=click.Choice(["ardupilot", "px4"]), default="ardupilot", show_default=True,
+              help="seq-0 rule: ardupilot treats a NAV_WAYPOINT in frame GLOBAL at item 0 as home")
+@click.option("--speed", "speed_m_s", type=click.FloatRange(min=0.1, max=30.0), default=None,
+              help="horizontal speed [m/s] (default: WP_SPD)")
+@click.option("--home", "home_text", default=None, metavar="LAT,LON,ALT",
+              help="where the vehicle starts (as `mavquad run --home`); default: the file's home "
+                   "item, else its first waypoint")
+def check(path, profile, speed_m_s, home_text):
+    """Validate a mission file and print its items, path length and estimated flight time.
+    Exit 0 if the vehicle would accept it, 1 with one line per refused item otherwise."""
+    from mavquad.io.mission_file import MissionFileError
+    from mavquad.io.mission_report import estimate, item_row, read_items, refusals
+    try:
+        items = read_items(path)
+    except MissionFileError as e:
+        raise click.BadParameter(str(e), param_hint="FILE") from None
+    if not items:
+        raise click.BadParameter(f"{path}: no mission items", param_hint="FILE")
+    params = {"WP_SPD": speed_m_s} if speed_m_s else None
+    home = None
+    if home_text:
+        from mavquad.cli import _floats
+        home = tuple(_floats(home_text, (3,), "--home"))
+    est = estimate(items, profile, home=home, params=params)
+    click.echo(f"{path}: {len(items)} items, profile {profile}")
+    click.echo(f"{'seq':>4}  {'command':<22} {'frame':<24} {'position':<34} {'p1':>7} {'p2':>7}  note")
+    reasons = refusals(items)
+    for seq, it in enumerate(items):
+        name, frame, where = item_row(seq, it)
+        note = "home (not flown)" if seq < est.first_seq else ""
+        if seq in reasons:
+            note = "REFUSED"
+        p1 = f"{it.p1:g}" if math.isfinite(it.p1) else "-"
+        p2 = f"{it.p2:g}" if math.isfinite(it.p2) else "-"
+        click.echo(f"{seq:>4}  {name:<22} {frame:<24} {where:<34} {p1:>7} {p2:>7}  {note}")
+    if reasons:
+        for reason in reasons.values():
+            click.echo(f"refused: {reason}", err=True)
+        raise SystemExit(1)
+    rule = ("item 0 is home, AUTO starts at item 1" if est.first_seq == 1
+            else "item 0 is flown")
+    click.echo(f"seq 0 ({profile}): {rule}")
+    h, la, lo = est.home
+    click.echo(f"from {h:.7f} {la:.7f} {lo:.1f} m (the vehicle's home)")
+    click.echo(f"path: horizontal {est.horizontal_m:.1f} m, total {est.total_m:.1f} m")
+    more = f" + unbounded ({est.unbounded})" if est.unbounded else ""
+    click.echo(f"estimated flight time {est.time_s:.1f} s{more} (holds and delays {est.hold_s:.1f} s); "
+               f"the mission {est.ends}")

@@ -1,0 +1,127 @@
+"""The `paper`, `plot` and `tune` commands of `mavquad` (registered by mavquad.cli)."""
+from __future__ import annotations
+
+import math
+import shlex
+import sys
+
+import click
+
+
+def _no_matplotlib(exc) -> click.ClickException:
+    return click.ClickException(str(exc))
+
+
+@click.command()
+@click.option("--out", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="folder for the PNG figures and the Markdown tables")
+@click.option("--duration", type=click.FloatRange(min=4.5, max=120.0), default=10.0,
+              show_default=True, help="vehicle seconds per step run")
+@click.option("--quick", is_flag=True,
+              help="only the step experiment: skip the readings of the published gains "
+                   "(20 s runs), the reading-independent bound and the Monte Carlo")
+def paper(out_dir, duration, quick):
+    """Rerun the paper's step experiment (Fig. 3.7, 3.8; Tables 3.2, 3.3 and tuned, on
+    eq. 36 and eq. 39) and write figures and tables into --out."""
+    from mavquad.experiments.paper_figures import MissingMatplotlib
+    from mavquad.experiments.paper_report import reproduce
+    try:
+        done = reproduce(out_dir, duration, extras=not quick, echo=click.echo)
+    except MissingMatplotlib as e:
+        raise _no_matplotlib(e) from None
+    for p in done["figures"] + [done["table"]]:
+        click.echo(f"wrote {p}")
+    for model, rows in done["rows"].items():
+        for g in sorted({r["label"] for r in rows}):
+            mine = [r for r in rows if r["label"] == g]
+            ok = sum(r["meets_claim"] for r in mine)
+            click.echo(f"{model:<10} {g:<10} {ok}/6 degrees of freedom settle within 4 s")
+
+
+@click.command()
+@click.argument("log", type=click.Path(dir_okay=False))
+@click.option("-o", "--out", "out_path", type=click.Path(dir_okay=False), default=None,
+              help="PNG to write (default: LOG with .png)")
+def plot(log, out_path):
+    """Plot a flight log as PNG: the CSV of `mavquad sim` or a .tlog of `mavquad run`."""
+    from mavquad.experiments.paper_figures import MissingMatplotlib
+    from mavquad.io.plotting import LogError, plot_log
+    try:
+        out = plot_log(log, out_path)
+    except MissingMatplotlib as e:
+        raise _no_matplotlib(e) from None
+    except LogError as e:
+        raise click.ClickException(str(e)) from None
+    click.echo(f"wrote {out}")
+
+
+def _command_line(ctx: click.Context) -> str:
+    """The command as typed, rebuilt from the parsed options (those not at their default)."""
+    words = [f"mavquad {ctx.info_name}"]
+    for param in ctx.command.params:
+        value = ctx.params.get(param.name)
+        if isinstance(param, click.Option) and value is not None and value != param.default:
+            words.append(f"{param.opts[-1] if param.opts[-1].startswith('--') else param.opts[0]} "
+                         f"{shlex.quote(str(value))}")
+    return " ".join(words)
+
+
+@click.command()
+@click.option("--airframe", "airframe_path", type=click.Path(dir_okay=False), default=None,
+              help="a .parm file with FRAME_MASS, FRAME_B, FRAME_D, FRAME_L, FRAME_I*, "
+                   "MOT_TW_RATIO (missing ones: Table 3.1); default Table 3.1")
+@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--generations", type=click.IntRange(1, 500), default=40, show_default=True)
+@click.option("--population", type=click.IntRange(4, 2000), default=96, show_default=True,
+              help="candidate gain sets per generation (each flies every scenario)")
+@click.option("--duration", type=click.FloatRange(min=1.0, max=60.0), default=5.0,
+              show_default=True, help="vehicle seconds per step run")
+@click.option("--robust-settle", type=click.FloatRange(min=0.5, max=60.0), default=2.5,
+              show_default=True, help="settling limit [s] at +-20 % mass and inertia")
+@click.option("--max-overshoot", type=click.FloatRange(min=0.0), default=10.0, show_default=True,
+              help="[%] per stepped degree of freedom")
+@click.option("--max-tilt", type=click.FloatRange(min=1.0, max=89.0), default=40.0,
+              show_default=True, help="[deg]")
+@click.option("--max-saturation", type=click.FloatRange(min=0.0), default=1.25,
+              show_default=True, help="[s] with a rotor at its limit, per run")
+@click.option("--model", type=click.Choice(["full", "simplified"]), default="full", show_default=True)
+@click.option("--out", "out_path", type=click.Path(dir_okay=False), default="tuned.parm",
+              show_default=True, help="parameter file to write (.parm)")
+@click.option("--report", "report_path", type=click.Path(dir_okay=False), default=None,
+              help="Markdown before/after report (default: OUT with .md)")
+def tune(airframe_path, seed, generations, population, duration, robust_settle, max_overshoot,
+         max_tilt, max_saturation, model, out_path, report_path):
+    """Search the 18 cascade gains for an airframe: minimise the worst settling time of
+    the standard step under overshoot, tilt, saturation and +-20 % robustness constraints,
+    flying whole populations at once in the batch simulator."""
+    from firmware_sim.airframe import TABLE_3_1
+    from mavquad.experiments import tune as tuning
+    from mavquad.io.param_file import ParamFileError, read_param_file
+    from mavquad.experiments.tune_report import write_outputs
+    airframe = TABLE_3_1
+    if airframe_path:
+        try:
+            airframe = tuning.airframe_from_params(read_param_file(airframe_path))
+        except (ParamFileError, ValueError) as e:
+            raise click.ClickException(str(e)) from None
+    criteria = tuning.Criteria(max_overshoot, max_tilt, max_saturation)
+    scenarios = tuning.default_scenarios(robust_settle)
+    click.echo(f"tuning for m = {airframe.mass_kg:g} kg, I = ({airframe.ixx_kg_m2:g}, "
+               f"{airframe.iyy_kg_m2:g}, {airframe.izz_kg_m2:g}) kg m^2; seed {seed}, "
+               f"{generations} x {population} candidates x {len(scenarios)} scenarios")
+    with click.progressbar(length=generations, label="generations",
+                           item_show_func=lambda c: c, file=sys.stderr) as bar:
+        def progress(gen, best):
+            bar.update(1, f"best {best:.2f}" if best < 1000 else "best: infeasible")
+        result = tuning.tune(airframe, seed=seed, generations=generations, population=population,
+                             duration_s=duration, scenarios=scenarios, criteria=criteria,
+                             model=model, progress=progress)
+    command = _command_line(click.get_current_context())
+    report = write_outputs(result, airframe, scenarios, criteria, duration, model, out_path,
+                           report_path, command)
+    feasible = result.cost < 1000
+    click.echo(f"worst settling on the objective step: {result.cost:.2f} s" if feasible else
+               "no candidate met every constraint; the least bad one is written")
+    click.echo(f"wrote {out_path} and {report}")
+    if not math.isfinite(result.cost):
+        raise click.ClickException("the search found no finite candidate")

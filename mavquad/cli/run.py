@@ -1,0 +1,133 @@
+"""`mavquad run`: one vehicle, landed at home, served over MAVLink in real time until
+Ctrl-C or SIGTERM.
+
+Start-up order keeps the first HEARTBEAT well inside 1.5 s and errors clear: the options
+are checked and the links opened first (a bad URL, a port in use or a missing serial
+device is a one-line error before anything heavy is imported), then the vehicle is built
+and the loop starts with a heartbeat at vehicle time 0.
+"""
+from __future__ import annotations
+
+import json
+import math
+import signal
+import sys
+
+import click
+
+DEFAULT_LINKS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
+# PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m].
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+RESERVED_SYSIDS = (0, 245, 255)      # broadcast, QGC, MAVProxy/GCS
+
+
+def _parse_home(text: str) -> tuple[float, float, float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"expected LAT,LON,ALT_M, got {text!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise click.BadParameter(f"expected three finite numbers LAT,LON,ALT_M, got {text!r}")
+    lat, lon, alt = values
+    if not (-90.0 < lat < 90.0 and -180.0 <= lon <= 180.0 and -500.0 <= alt <= 10000.0):
+        raise click.BadParameter(f"home {text!r} out of range (lat -90..90, lon -180..180, "
+                                 "alt -500..10000 m)")
+    return lat, lon, alt
+
+
+def _sysid(ctx, param, value: int) -> int:
+    if value in RESERVED_SYSIDS:
+        raise click.BadParameter(f"{value} is reserved (0 broadcast, 245 QGC, 255 GCS)")
+    return value
+
+
+def _open_links(urls, sysid: int):
+    from mavquad.transports import LinkError, LinkURLError, open_link, parse_link_url
+    specs = []
+    for url in urls:
+        try:
+            specs.append(parse_link_url(url))
+        except LinkURLError as e:
+            raise click.BadParameter(str(e), param_hint="'--link'") from None
+    links = []
+    try:
+        for i, spec in enumerate(specs):
+            links.append(open_link(spec, sysid, link_id=i))
+    except (LinkError, OSError) as e:
+        for link in links:
+            link.close()
+        raise click.ClickException(str(e)) from None
+    return links
+
+
+@click.command()
+@click.option("--link", "links", multiple=True, metavar="URL",
+              help="MAVLink connection, repeatable: udpout:HOST:PORT, udpin:HOST:PORT, "
+                   "tcpin:HOST:PORT, /dev/ttyUSB0,57600 or serial:/dev/ttyUSB0:57600 "
+                   f"[default: {' and '.join(DEFAULT_LINKS)}]")
+@click.option("--speed", type=click.FloatRange(min=0.01, max=1000.0), default=1.0, metavar="FACTOR",
+              show_default=True, help="pace at FACTOR times real time (vehicle time everywhere)")
+@click.option("--sysid", type=click.IntRange(1, 254), default=1, show_default=True,
+              callback=_sysid, help="MAVLink system id of the vehicle")
+@click.option("--profile", type=click.Choice(["ardupilot", "px4"]), default="ardupilot",
+              show_default=True, help="how modes and names are encoded on the wire")
+@click.option("--home", "home_text", default=",".join(map(str, DEFAULT_HOME)),
+              show_default=True, metavar="LAT,LON,ALT_M", help="home position (AMSL altitude)")
+@click.option("--params", "params_path", type=click.Path(dir_okay=False), default=None,
+              help="parameter file (.parm): loaded at start, saved on change")
+@click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="mission to load at start: QGC WPL 110 text or a QGC .plan file")
+@click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
+@click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
+              help="write a .tlog of every message sent and received into this directory")
+@click.option("--stats", "stats_out", is_flag=True, hidden=True,
+              help="print the loop's measurements as one JSON line on stderr at exit")
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, stats_out):
+    """Serve one vehicle over MAVLink until Ctrl-C.
+
+    The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
+    N/1. With no --link it sends to 127.0.0.1:14550 (QGroundControl) and 127.0.0.1:14540
+    (MAVSDK), as PX4 SITL does. On exit it saves the parameters (--params) and closes the
+    log and the sockets.
+
+    \b
+    Examples:
+      mavquad run --link udpin:127.0.0.1:14560          # pymavlink/MAVProxy udpout clients
+      mavquad run --link tcpin:127.0.0.1:5760 --params vehicle.parm --log logs
+      mavquad run --link /dev/ttyUSB0,57600 --profile px4
+    """
+    home = _parse_home(home_text)
+    opened = _open_links(links or DEFAULT_LINKS, sysid)
+    stop = {"flag": False}
+
+    def _stop(signum, frame):
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    session = None
+    try:
+        from mavquad.host.session import Session, SessionError
+        try:
+            session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
+                              params_path=params_path, seed=seed, log_dir=log_dir,
+                              mission_path=mission_path)
+        except SessionError as e:
+            raise click.ClickException(str(e)) from None
+        for line in session.banner():
+            click.echo(f"mavquad: {line}", err=True)
+        sys.stderr.flush()
+        stats = session.run(lambda: stop["flag"])
+    finally:
+        if session is not None:
+            session.close()
+        else:
+            for link in opened:
+                link.close()
+        for s, h in old.items():
+            signal.signal(s, h)
+    if stats_out:
+        click.echo(json.dumps(stats.summary()), err=True)
+
+
+if __name__ == "__main__":
+    run()

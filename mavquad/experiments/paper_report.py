@@ -1,0 +1,62 @@
+"""Regenerate the paper comparison in one call: figures (PNG), the step-response table
+and the readings table (Markdown), into one folder.  Behind `mavquad paper --out DIR` and
+tools/reproduce_paper.py."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from mavquad.experiments.paper import (CLAIM_S, DURATION_S, GAIN_SETS, MODELS, Experiment, dof_rows,
+                    markdown_table, monte_carlo, readings_table, scale_bound_table)
+
+RESULTS_MD = "paper_results.md"
+
+
+def reproduce(out_dir: str, duration_s: float = DURATION_S, extras: bool = True,
+              readings_duration_s: float = 20.0, echo=print) -> dict:
+    """Fly the experiment, write the figures and the tables; returns what it wrote."""
+    from mavquad.experiments.paper_figures import figure_monte_carlo, require_matplotlib, write_figures
+    plt = require_matplotlib()         # fail before the minutes of flying, not after
+    os.makedirs(out_dir, exist_ok=True)
+    echo(f"flying the standard step for {', '.join(GAIN_SETS)} on both models ({duration_s:g} s)")
+    exp = Experiment.run(duration_s)
+    figures = write_figures(exp, out_dir)
+    parts = ["# The paper's step experiment, rerun\n",
+             "Standard step from hover at rest 10 m up: 1 m north, 1 m east, 1 m up, 30 deg "
+             f"of yaw at t = 0; {duration_s:g} s flown; 2 % band (2 cm / 0.5 deg where "
+             f"tighter); the paper claims every degree of freedom settles within {CLAIM_S:g} s.\n"]
+    rows_all = {}
+    for model in MODELS:
+        rows = dof_rows(exp.results[model], list(GAIN_SETS))
+        rows_all[model] = rows
+        title = "eq. 36, full model" if model == "full" else "eq. 39, simplified model"
+        parts.append(f"## {title}\n\n{markdown_table(rows, duration_s)}\n")
+    summary = []
+    if extras:
+        echo(f"flying every reading of Tables 3.2 and 3.3 ({readings_duration_s:g} s)")
+        table, summary = readings_table(readings_duration_s)
+        parts.append("## Readings of the published gains\n\n" + table + "\n")
+        parts.append("## A bound over every scale of the gains\n\n"
+                     "Each channel alone on a double integrator, derivative on the measurement, "
+                     "its gains scaled by one common factor k "
+                     "(mavquad.paper.best_settling_over_scale):\n\n"
+                     + scale_bound_table() + "\n")
+        echo("Monte Carlo: the tuned set on 1000 random airframes (+-20 % mass and inertia)")
+        mc = monte_carlo()
+        mc_png = os.path.join(out_dir, "monte_carlo_tuned.png")
+        figure_monte_carlo(plt, mc, mc_png)
+        figures.append(mc_png)
+        s = mc["settle_s"]
+        p50, p99, worst = np.percentile(s, [50, 99, 100])
+        parts.append("## Monte Carlo: the tuned set on random airframes\n\n"
+                     f"{len(s)} airframes, mass, I_xx = I_yy and I_zz each uniform within +-20 % "
+                     "of Table 3.1 (seed 1), the firmware believing Table 3.1, standard step, "
+                     "6 s: worst "
+                     f"settling over the six DOF median {p50:.2f} s, 99th percentile {p99:.2f} s, "
+                     f"maximum {worst:.2f} s; {int(np.sum(~np.isfinite(s)))} unsettled; worst "
+                     f"overshoot {mc['overshoot_pct'].max():.1f} %.\n")
+    path = os.path.join(out_dir, RESULTS_MD)
+    with open(path, "w") as f:
+        f.write("\n".join(parts))
+    return {"figures": figures, "table": path, "rows": rows_all, "readings": summary}

@@ -1,0 +1,102 @@
+"""The headless step experiment behind `mavquad sim`: start at rest in hover, step the
+setpoint at t = 0, fly for a while, log at 100 Hz and summarise each degree of freedom."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from firmware_sim import frames
+from firmware_sim.airframe import TABLE_3_1, Airframe
+from firmware_sim.firmware import FixedSetpoint
+from firmware_sim.types import PositionSetpoint
+
+from mavquad.host.clock import LockstepClock, RealTimeClock, prepare_realtime
+from mavquad.io.flight_log import FlightLog
+from mavquad.experiments.metrics import StepMetrics, step_metrics
+from mavquad.sim.plant import PlantConfig, hover_state
+from mavquad.host.scheduler import Scheduler
+from mavquad.sim.vehicle import build_vehicle
+
+LOG_RATE_HZ = 100
+DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
+        ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
+
+
+@dataclass
+class StepResult:
+    log: FlightLog
+    metrics: dict[str, StepMetrics]
+    peak_motor_fraction: float        # max rotor speed / limit over the run
+    saturated_fraction: float         # share of samples with a rotor at its limit
+    final_ned: tuple[float, float, float]
+    diverged: bool
+    overruns: int = 0
+    lateness_us: list = field(default_factory=list)
+
+
+def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
+             from_ned: tuple[float, float, float] = (0.0, 0.0, -10.0), duration_s: float = 5.0,
+             gains: str = "tuned", model: str = "full", speed: float | None = None, seed: int = 0,
+             airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
+             params_override: dict | None = None) -> StepResult:
+    """Fly the step; speed None = as fast as possible, else paced at speed x real time."""
+    x, y, z = frames.paper_from_ned(*to_ned)
+    sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
+    vehicle = build_vehicle(FixedSetpoint(sp), preset=gains, model=model, airframe=airframe,
+                            seed=seed, plant_config=plant_config)
+    if params_override:
+        vehicle.params.update(params_override)
+    x0, y0, z0 = frames.paper_from_ned(*from_ned)
+    vehicle.plant.reset(hover_state(x0, y0, z0), on_ground=False)
+    clock = LockstepClock() if speed is None else RealTimeClock(speed, period_us=vehicle.period_us)
+    if speed is not None:
+        prepare_realtime()
+    log = FlightLog()
+    sched = Scheduler(vehicle, clock)
+    sched.every(LOG_RATE_HZ, lambda t: log.record(t, vehicle))
+    end_us = int(round(duration_s * 1e6))
+    diverged = False
+
+    def blown_up() -> bool:     # stop a run whose state left any sane range
+        nonlocal diverged
+        s = vehicle.plant.state
+        diverged = not all(math.isfinite(v) for v in s) or abs(s[0] - x) > 1e4 or abs(s[1] - y) > 1e4
+        return diverged
+
+    sched.run_until(end_us, should_stop=blown_up)
+    return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock)
+
+
+def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock) -> StepResult:
+    t = log.column("t_s")
+    targets = {"north_m": to_ned[0], "east_m": to_ned[1], "down_m": to_ned[2],
+               "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": to_yaw_rad}
+    metrics = {name: step_metrics(t, log.column(col), targets[col], angle=angle)
+               for name, col, angle in DOFS}
+    w_max = vehicle.plant.w_max
+    peaks = [max(row[13:17]) / w_max for row in log.rows]
+    s = vehicle.plant.state
+    lateness = list(getattr(clock, "lateness_us", []))
+    return StepResult(log, metrics, max(peaks), sum(p >= 0.999 for p in peaks) / len(peaks),
+                      frames.ned_from_paper(s[0], s[1], s[2]), diverged,
+                      getattr(clock, "overruns", 0), lateness)
+
+
+def format_summary(result: StepResult) -> str:
+    lines = [f"{'dof':<6} {'step':>9} {'rise s':>7} {'settle s':>9} {'overshoot %':>12} "
+             f"{'ss error':>10}"]
+    for name, col, angle in DOFS:
+        m = result.metrics[name]
+        unit, k = ("deg", math.degrees(1.0)) if angle else ("m", 1.0)
+        lines.append(f"{name:<6} {m.step * k:>7.3f}{unit:<2} {_f(m.rise_time_s):>7} "
+                     f"{_f(m.settling_time_s, 'never'):>9} {_f(m.overshoot_pct, '-', 1):>12} "
+                     f"{m.steady_state_error * k:>8.4f}{unit}")
+    lines.append(f"peak motor speed {100 * result.peak_motor_fraction:.1f} % of limit; "
+                 f"at the limit {100 * result.saturated_fraction:.1f} % of the time")
+    if result.diverged:
+        lines.append("DIVERGED: the run was stopped")
+    return "\n".join(lines)
+
+
+def _f(v: float, nan: str = "-", digits: int = 3) -> str:
+    return nan if math.isnan(v) else f"{v:.{digits}f}"

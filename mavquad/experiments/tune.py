@@ -1,0 +1,243 @@
+"""`mavquad tune`: search the 18 gains of the cascade (eq. 45 x, y, z; eq. 46 phi, theta,
+psi) for an airframe, with the batch simulator evaluating a whole population at once.
+
+Objective: the worst 2 % settling time over the six degrees of freedom of the objective
+scenarios (by default the standard step -- 1 m N, 1 m E, 1 m up, 30 deg yaw -- on the
+nominal airframe, flown on the eq. 36 model and on the eq. 39 model).  Constraints, in
+every scenario: overshoot <= 10 % on each stepped degree of freedom, tilt <= a limit,
+rotors at their limit for at most a given time, no divergence, every degree of freedom
+settled; and robustness: on the four corners of +-20 % mass and inertia (the firmware
+still believing the nominal airframe) every degree of freedom settles within a limit
+(2.5 s by default, the issue's 4 s with a margin).  A candidate that breaks one ranks
+after every candidate that breaks none (ordered by how far it breaks them).
+
+Search: a cross-entropy method (a (mu, lambda) evolution strategy with a diagonal Gaussian)
+in the logarithm of the gains, from a start set derived from the airframe-independent
+bandwidth rules below; the best candidate so far is carried into every generation.  Each
+candidate is rounded to 4 significant digits before it is flown, so the file written holds
+exactly the gains that were evaluated.  One numpy Generator seeded by --seed drives
+everything: the same command and seed give the same gains.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from firmware_sim.airframe import TABLE_3_1, Airframe
+from firmware_sim.control.gains import PRESETS, gain_param_names
+
+from mavquad.sim.batch import run_steps
+
+GAIN_NAMES = gain_param_names()          # PSC_X_P, PSC_X_I, PSC_X_D, ..., ATC_YAW_D
+STANDARD_STEP = ((1.0, 1.0, -11.0), math.radians(30.0))   # NED [m], yaw [rad]
+ROBUST_CORNERS = ((0.8, 0.8), (0.8, 1.2), (1.2, 0.8), (1.2, 1.2))
+
+# The start of the search, from bandwidth rules that do not depend on the airframe (the
+# cascade's gains are SI accelerations per unit error; eq. 47 brings in the inertia):
+# position loops 4 rad/s critically damped (P = wn^2, D = 2 wn), attitude 30 rad/s with
+# damping 0.9, yaw 4 rad/s; small integrators, the z one larger (it carries mass errors).
+START = {
+    "PSC_X_P": 16.0, "PSC_X_I": 1.0, "PSC_X_D": 8.0,
+    "PSC_Y_P": 16.0, "PSC_Y_I": 1.0, "PSC_Y_D": 8.0,
+    "PSC_Z_P": 16.0, "PSC_Z_I": 10.0, "PSC_Z_D": 8.0,
+    "ATC_RLL_P": 900.0, "ATC_RLL_I": 10.0, "ATC_RLL_D": 54.0,
+    "ATC_PIT_P": 900.0, "ATC_PIT_I": 10.0, "ATC_PIT_D": 54.0,
+    "ATC_YAW_P": 16.0, "ATC_YAW_I": 0.5, "ATC_YAW_D": 8.0,
+}
+# Search box per gain [lo, hi] (log-uniform scale).
+BOUNDS = {
+    "P": ((0.5, 400.0), (10.0, 4e4), (0.5, 2000.0)),      # position, attitude, yaw
+    "I": ((1e-3, 400.0), (1e-2, 2000.0), (1e-3, 200.0)),
+    "D": ((0.1, 100.0), (1.0, 1000.0), (0.1, 300.0)),
+}
+
+
+def _bounds(name: str) -> tuple[float, float]:
+    group = 0 if name.startswith("PSC") else (2 if "_YAW_" in name else 1)
+    return BOUNDS[name[-1]][group]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A step flown by every candidate.  settle_limit_s None: its settling time is the
+    objective; else it is a constraint (settle within the limit), the robustness runs."""
+    name: str
+    to_ned: tuple[float, float, float]
+    to_yaw_rad: float
+    mass_scale: float = 1.0
+    inertia_scale: float = 1.0
+    settle_limit_s: float | None = None
+    model: str | None = None          # None: the model of the run ("full" by default)
+
+
+def default_scenarios(robust_settle_s: float = 2.5) -> list[Scenario]:
+    """The standard step on the nominal airframe, on the run's model and on the eq. 39
+    simplified model (objective), and on the four corners of +-20 % mass and inertia
+    (constraint: settle within robust_settle_s; the issue asks for 4 s, the default keeps
+    1.5 s of margin)."""
+    to, yaw = STANDARD_STEP
+    out = [Scenario("standard step, nominal", to, yaw),
+           Scenario("standard step, nominal, eq. 39 model", to, yaw, model="simplified")]
+    out += [Scenario(f"standard step, mass x{m:g}, inertia x{i:g}", to, yaw, m, i,
+                     robust_settle_s) for m, i in ROBUST_CORNERS]
+    return out
+
+
+@dataclass(frozen=True)
+class Criteria:
+    max_overshoot_pct: float = 10.0
+    max_tilt_deg: float = 40.0
+    max_saturated_s: float = 1.25   # time with a rotor at its limit [s]
+
+
+@dataclass
+class Evaluation:
+    """Per candidate (C) and scenario (S): figures of the batch runs."""
+    settle_s: np.ndarray          # (C, S) worst settling over the 6 DOF (inf: never)
+    overshoot_pct: np.ndarray     # (C, S) worst over the stepped DOF
+    tilt_deg: np.ndarray          # (C, S)
+    saturated_s: np.ndarray       # (C, S) time with a rotor at its limit [s]
+    diverged: np.ndarray          # (C, S)
+    limits_s: np.ndarray          # (S,) settle limit of constraint scenarios (nan: objective)
+    per_dof_settle: dict = field(default_factory=dict)   # name -> (C, S)
+
+    def violation(self, crit: Criteria) -> np.ndarray:
+        lim = np.where(np.isnan(self.limits_s), np.inf, self.limits_s)
+        finite = np.where(np.isfinite(self.settle_s), self.settle_s, 0.0)
+        v = (np.maximum(0.0, self.overshoot_pct - crit.max_overshoot_pct) / crit.max_overshoot_pct
+             + np.maximum(0.0, self.tilt_deg - crit.max_tilt_deg) / crit.max_tilt_deg
+             + np.maximum(0.0, self.saturated_s - crit.max_saturated_s) / crit.max_saturated_s
+             + np.where(np.isfinite(lim), np.maximum(0.0, finite - lim) / lim, 0.0)
+             + 10.0 * self.diverged + 1.0 * ~np.isfinite(self.settle_s))
+        return v.sum(axis=1)
+
+    def worst_settle(self) -> np.ndarray:
+        """Worst settling over the objective scenarios (all, if none is marked)."""
+        obj = np.isnan(self.limits_s)
+        return self.settle_s[:, obj if obj.any() else slice(None)].max(axis=1)
+
+    def cost(self, crit: Criteria, duration_s: float) -> np.ndarray:
+        """Feasible: the worst settling time [s]; infeasible: 1000 + violation (+ settle)."""
+        worst = np.where(np.isfinite(self.worst_settle()), self.worst_settle(), 2 * duration_s)
+        viol = self.violation(crit)
+        return np.where(viol > 0.0, 1000.0 + 100.0 * viol + worst, worst)
+
+
+def evaluate(candidates: Sequence[dict[str, float]], scenarios: Sequence[Scenario],
+             airframe: Airframe = TABLE_3_1, duration_s: float = 5.0, model: str = "full",
+             base: dict[str, float] | None = None) -> Evaluation:
+    """Fly every candidate in every scenario: one batch (C x S vehicles) per model."""
+    n_c, n_s = len(candidates), len(scenarios)
+    shape = (n_c, n_s)
+    settle = np.full(shape, -np.inf)
+    overshoot, tilt, sat = np.zeros(shape), np.zeros(shape), np.zeros(shape)
+    diverged = np.zeros(shape, dtype=bool)
+    per_dof = {}
+    models = [s.model or model for s in scenarios]
+    for m_name in dict.fromkeys(models):
+        cols = [j for j, m in enumerate(models) if m == m_name]
+        r = _fly(candidates, [scenarios[j] for j in cols], airframe, duration_s, m_name, base)
+        sub = (n_c, len(cols))
+        for name, dm in r.metrics().items():
+            st = np.where(np.isnan(dm.settling_time_s), np.inf, dm.settling_time_s).reshape(sub)
+            per_dof.setdefault(name, np.zeros(shape))[:, cols] = st
+            settle[:, cols] = np.maximum(settle[:, cols], st)
+            overshoot[:, cols] = np.maximum(overshoot[:, cols],
+                                            np.nan_to_num(dm.overshoot_pct, nan=0.0).reshape(sub))
+        diverged[:, cols] = r.diverged.reshape(sub)
+        tilt[:, cols] = np.degrees(r.max_tilt_rad).reshape(sub)
+        sat[:, cols] = (r.saturated_fraction * duration_s).reshape(sub)
+    settle = np.where(diverged, np.inf, settle)
+    limits = np.array([np.nan if s.settle_limit_s is None else s.settle_limit_s for s in scenarios])
+    return Evaluation(settle, overshoot, tilt, sat, diverged, limits, per_dof)
+
+
+def _fly(candidates, scenarios, airframe, duration_s, model, base):
+    n_c, n_s = len(candidates), len(scenarios)
+    base = dict(PRESETS["tuned"] if base is None else base)
+    base.update(airframe_params(airframe))
+    overrides = {k: v for k, v in base.items() if k not in GAIN_NAMES}
+    for name in GAIN_NAMES:       # vehicle k = candidate k // S, scenario k % S
+        overrides[name] = np.repeat([c[name] for c in candidates], n_s)
+    afs = [airframe.scaled(s.mass_scale, s.inertia_scale) for s in scenarios] * n_c
+    to = np.tile(np.array([s.to_ned for s in scenarios]).T, (1, n_c))
+    yaw = np.tile([s.to_yaw_rad for s in scenarios], n_c)
+    return run_steps(to, yaw, airframes=afs, duration_s=duration_s, model=model,
+                     params_override=overrides)
+
+
+def airframe_params(af: Airframe) -> dict[str, float]:
+    """The firmware parameters that describe an airframe (what the controller believes)."""
+    return {"FRAME_MASS": af.mass_kg, "FRAME_B": af.b_n_s2, "FRAME_D": af.d_nm_s2,
+            "FRAME_L": af.arm_m, "FRAME_IXX": af.ixx_kg_m2, "FRAME_IYY": af.iyy_kg_m2,
+            "FRAME_IZZ": af.izz_kg_m2, "MOT_TW_RATIO": af.thrust_to_weight}
+
+
+def airframe_from_params(values: dict[str, float], default: Airframe = TABLE_3_1) -> Airframe:
+    """An airframe from FRAME_* / MOT_TW_RATIO values (a .parm file); missing ones default."""
+    get = lambda k, d: float(values.get(k, d))   # noqa: E731
+    return Airframe(mass_kg=get("FRAME_MASS", default.mass_kg), b_n_s2=get("FRAME_B", default.b_n_s2),
+                    d_nm_s2=get("FRAME_D", default.d_nm_s2), arm_m=get("FRAME_L", default.arm_m),
+                    ixx_kg_m2=get("FRAME_IXX", default.ixx_kg_m2),
+                    iyy_kg_m2=get("FRAME_IYY", default.iyy_kg_m2),
+                    izz_kg_m2=get("FRAME_IZZ", default.izz_kg_m2),
+                    thrust_to_weight=get("MOT_TW_RATIO", default.thrust_to_weight))
+
+
+def round_sig(x: np.ndarray, digits: int = 4) -> np.ndarray:
+    return np.array([float(f"{v:.{digits}g}") for v in np.ravel(x)]).reshape(np.shape(x))
+
+
+@dataclass
+class TuneResult:
+    gains: dict[str, float]
+    cost: float
+    history: list[float]            # best cost after each generation
+    start: dict[str, float]
+    evaluated: int                  # candidates flown
+
+
+def tune(airframe: Airframe = TABLE_3_1, *, seed: int = 0, generations: int = 40,
+         population: int = 96, elite_fraction: float = 0.25, duration_s: float = 5.0,
+         scenarios: Sequence[Scenario] | None = None, criteria: Criteria = Criteria(),
+         model: str = "full", start: dict[str, float] | None = None, sigma0: float = 0.5,
+         progress: Callable[[int, float], None] | None = None) -> TuneResult:
+    """Cross-entropy search in log-gain space; deterministic for a given seed."""
+    scenarios = list(scenarios or default_scenarios())
+    rng = np.random.default_rng(seed)
+    start = dict(START if start is None else start)
+    lo = np.log([_bounds(n)[0] for n in GAIN_NAMES])
+    hi = np.log([_bounds(n)[1] for n in GAIN_NAMES])
+    mean = np.clip(np.log([max(start[n], 1e-6) for n in GAIN_NAMES]), lo, hi)
+    sigma = np.full(len(GAIN_NAMES), sigma0)
+    n_elite = max(2, int(round(population * elite_fraction)))
+    weights = np.log(n_elite + 0.5) - np.log(np.arange(1, n_elite + 1))
+    weights /= weights.sum()
+    best_x = round_sig(np.exp(mean))
+    best_cost = math.inf
+    history, evaluated = [], 0
+    for gen in range(generations):
+        z = rng.standard_normal((population, len(GAIN_NAMES)))
+        x = np.exp(np.clip(mean + sigma * z, lo, hi))
+        x[0] = best_x                                 # elitism (generation 0: the start)
+        x = round_sig(x)
+        cand = [dict(zip(GAIN_NAMES, row)) for row in x]
+        ev = evaluate(cand, scenarios, airframe, duration_s, model)
+        evaluated += population
+        cost = ev.cost(criteria, duration_s)
+        order = np.argsort(cost, kind="stable")
+        if cost[order[0]] < best_cost:
+            best_cost, best_x = float(cost[order[0]]), x[order[0]].copy()
+        elite = np.log(x[order[:n_elite]])
+        new_mean = weights @ elite
+        new_sigma = np.sqrt(weights @ (elite - new_mean) ** 2)
+        mean = 0.3 * mean + 0.7 * new_mean
+        sigma = np.maximum(0.3 * sigma + 0.7 * new_sigma, 0.02)
+        history.append(best_cost)
+        if progress is not None:
+            progress(gen, best_cost)
+    return TuneResult(dict(zip(GAIN_NAMES, (float(v) for v in best_x))), best_cost, history,
+                      start, evaluated)

@@ -1,0 +1,344 @@
+"""The `mavquad run` loop: one vehicle, its MAVLink endpoint and its links, paced on the
+vehicle clock.
+
+Each iteration waits in select() on every link's sockets for at most the time left until
+the next physics tick (so a command is answered within a fraction of a tick at 1x, with no
+busy wait), hands what arrived to the endpoint, and when a tick is due advances the vehicle
+one tick and sends what the endpoint's poll() returns. When the loop runs behind (a burst,
+or a --speed faster than the machine), ticks run back to back and the sockets are still
+polled, without blocking, every `POLL_BEHIND_S` of wall time; a lag beyond `MAX_LAG_S` of
+wall time is given up (the clock is re-anchored and the slip counted) rather than burst
+through, so the vehicle never sprints to catch up with a stall.
+
+Peers handed to the endpoint are `(link_index, key)`; a message the endpoint returns with a
+peer goes to that peer only, with None to every peer of every link. SETUP_SIGNING is handled
+here, at link level: the key applies to the link it arrived on.
+"""
+from __future__ import annotations
+
+import select
+import sys
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Protocol, Sequence
+
+from mavquad.host.clock import RealTimeClock, prepare_realtime
+from mavquad.transports.base import Link
+
+MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
+POLL_BEHIND_S = 0.0005    # while behind, poll sockets at least this often [wall s]
+POLL_PERIOD_US = 4000     # the endpoint's poll() between receptions: 250 Hz of vehicle time
+                          # (streams are <= 50 Hz; a received message is answered at once)
+MIN_WAIT_NS = 30_000      # a tick due sooner than this runs now: a select() sleep costs more
+                          # than it saves (at 40x a tick is 25 us); measured +25 % held speed
+MSG_ID_SETUP_SIGNING = 256
+MSG_ID_RADIO_STATUS = 109
+_LATENESS_BIN_US = 10
+_LATENESS_BINS = 20_000   # 10 us bins up to 200 ms
+
+
+class Endpoint(Protocol):
+    def handle(self, msg, peer, now_us: int) -> None: ...
+    def poll(self, now_us: int) -> list: ...
+    def count_comm_error(self, n: int = 1) -> None: ...
+
+
+class Stepper(Protocol):
+    """The vehicle as the loop sees it: `step()` advances one physics tick."""
+    t_us: int
+    def step(self) -> None: ...
+
+
+@dataclass
+class RunStats:
+    """What the loop measured [wall time unless a name says vehicle]."""
+    ticks: int = 0
+    slips: int = 0                       # times a lag over MAX_LAG_S was given up
+    msgs_in: int = 0
+    msgs_out: int = 0                    # packets written (one per peer)
+    comm_errors: int = 0
+    handler_errors: int = 0              # exceptions raised by the endpoint (kept going)
+    wall_s: float = 0.0
+    vehicle_s: float = 0.0
+    late_max_us: float = 0.0
+    late_sum_us: float = 0.0
+    late_hist: list = field(default_factory=lambda: [0] * _LATENESS_BINS)   # 10 us bins
+
+    def late_quantile_us(self, q: float) -> float:
+        n = sum(self.late_hist)
+        if n == 0:
+            return 0.0
+        want, acc = q * n, 0
+        for i, c in enumerate(self.late_hist):
+            acc += c
+            if acc >= want:
+                return (i + 1) * _LATENESS_BIN_US
+        return _LATENESS_BINS * _LATENESS_BIN_US
+
+    def summary(self) -> dict:
+        n = max(self.ticks, 1)
+        return {
+            "ticks": self.ticks, "wall_s": round(self.wall_s, 3),
+            "vehicle_s": round(self.vehicle_s, 3),
+            "realtime_factor": round(self.vehicle_s / self.wall_s, 2) if self.wall_s else 0.0,
+            "late_mean_us": round(self.late_sum_us / n, 1),
+            "late_p50_us": self.late_quantile_us(0.5),
+            "late_p99_us": self.late_quantile_us(0.99),
+            "late_max_us": round(self.late_max_us, 1),
+            "slips": self.slips, "msgs_in": self.msgs_in, "msgs_out": self.msgs_out,
+            "comm_errors": self.comm_errors, "handler_errors": self.handler_errors,
+        }
+
+
+class RunLoop:
+    """Serve `endpoint` over `links` while stepping `vehicle` every `tick_us` of vehicle time.
+
+    `housekeeping()` (e.g. save changed parameters) runs about every 100 ms of wall time.
+    `tlog.write(t_us, packet)` receives every packet received and one packing of every
+    message sent."""
+
+    def __init__(self, vehicle: Stepper, endpoint: Endpoint, links: Sequence[Link], *,
+                 tick_us: int, speed: float = 1.0, tlog=None,
+                 housekeeping: Callable[[], None] | None = None, log=None):
+        self.vehicle = vehicle
+        self.endpoint = endpoint
+        self.links = list(links)
+        for i, link in enumerate(self.links):
+            if link.link_id != i:
+                raise ValueError("open links with link_id = their index in the list")
+        self.tick_us = int(tick_us)
+        self.pacer = RealTimeClock(speed, vehicle.t_us, period_us=int(tick_us))
+        self.tlog = tlog
+        self.housekeeping = housekeeping
+        self.stats = RunStats()
+        self._log = log or (lambda text: print(f"mavquad: {text}", file=sys.stderr, flush=True))
+        self._reported: set[str] = set()
+        self._peer_gone = getattr(endpoint, "peer_gone", None)
+        self.stop_requested = False
+
+    # --- inbound ------------------------------------------------------------------------
+    def _fd_map(self) -> dict:
+        m = {}
+        for link in self.links:
+            for fd in link.fds():
+                m[fd] = link
+        return m
+
+    def _receive(self, ready, fd_map) -> None:
+        t_us = self.vehicle.t_us
+        for fd in ready:
+            link = fd_map.get(fd)
+            if link is None:
+                continue
+            for rec in link.read(fd):
+                if rec.errors:
+                    self.stats.comm_errors += rec.errors
+                    self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors)
+                peer = (link.link_id, rec.key)
+                for msg in rec.msgs:
+                    self.stats.msgs_in += 1
+                    if self.tlog is not None:
+                        self.tlog.write(t_us, msg.get_msgbuf())
+                    if msg.get_msgId() == MSG_ID_SETUP_SIGNING:
+                        self._setup_signing(link, msg)
+                        continue
+                    self._call("handle", self.endpoint.handle, msg, peer, t_us)
+        self._collect_gone()
+
+    def _collect_gone(self) -> None:
+        for link in self.links:
+            if link.gone:
+                gone, link.gone = link.gone, []
+                if self._peer_gone is not None:
+                    for key in gone:
+                        self._call("peer_gone", self._peer_gone, (link.link_id, key))
+
+    def _setup_signing(self, link: Link, msg) -> None:
+        """SETUP_SIGNING: the key for this link (all zero switches signing off)."""
+        if msg.target_system not in (0, link.sysid):
+            return
+        key = bytes(msg.secret_key)
+        if len(key) != 32:
+            self.stats.comm_errors += 1
+            return
+        if not any(key):
+            link.set_signing(None)
+            self._log(f"signing off on {link.describe()}")
+            return
+        # RADIO_STATUS comes unsigned from SiK radios; ArduPilot lets it through too.
+        link.set_signing(key, allow_unsigned=lambda msgid: msgid == MSG_ID_RADIO_STATUS)
+        for peer_key in link.peers():
+            ch = link.channel(peer_key)
+            if ch is not None:
+                ch.advance_signing_timestamp(msg.initial_timestamp)
+        self._log(f"signing on for {link.describe()}")
+
+    # --- outbound -----------------------------------------------------------------------
+    def _send(self, out) -> None:
+        t_us = self.vehicle.t_us
+        for msg, peer in out:
+            logged = None
+            try:
+                if peer is None:
+                    for link in self.links:
+                        data = link.send(msg)
+                        logged = logged or data
+                else:
+                    link_id, key = peer
+                    logged = self.links[link_id].send(msg, key)
+            except Exception as e:        # a message that cannot be packed: report, go on
+                self._report("pack", e, msg)
+                continue
+            if logged is not None and self.tlog is not None:
+                self.tlog.write(t_us, logged)
+
+    # --- errors -------------------------------------------------------------------------
+    def _call(self, what: str, fn, *args) -> None:
+        try:
+            fn(*args)
+        except Exception as e:
+            self.stats.handler_errors += 1
+            self._report(what, e, args[0] if args else None)
+
+    def _report(self, what: str, e: Exception, about) -> None:
+        kind = f"{what}:{type(e).__name__}:{getattr(about, 'get_type', lambda: '')()}"
+        if kind not in self._reported:                    # once per kind, not per packet
+            self._reported.add(kind)
+            name = about.get_type() if hasattr(about, "get_type") else ""
+            self._log(f"error in {what} {name}: {type(e).__name__}: {e} (kept running)")
+
+    # --- the loop -----------------------------------------------------------------------
+    def _poll_endpoint(self) -> None:
+        try:
+            out = self.endpoint.poll(self.vehicle.t_us)
+        except Exception as e:
+            self.stats.handler_errors += 1
+            self._report("poll", e, None)
+            return
+        if out:
+            self._send(out)
+
+    def run(self, should_stop: Callable[[], bool] = lambda: False) -> RunStats:
+        """Serve until `should_stop()` or `stop_requested`; returns the measured stats.
+
+        The hot path (one tick) is kept to a clock read, the vehicle step and the endpoint
+        poll: at 40x the whole tick budget is 25 us."""
+        pacer, vehicle, stats = self.pacer, self.vehicle, self.stats
+        # Timer slack and gc.freeze (measured: a 5 ms gen-1 pause per few seconds at 1x
+        # goes away).
+        prepare_realtime()
+        mono = time.monotonic_ns
+        sel = select.select
+        step = vehicle.step
+        poll = self.endpoint.poll
+        links = self.links
+        hist = stats.late_hist
+        last_bin = _LATENESS_BINS - 1
+        bin_ns = _LATENESS_BIN_US * 1000
+        max_lag_ns = int(MAX_LAG_S * 1e9)
+        poll_behind_ns = int(POLL_BEHIND_S * 1e9)
+        tick_us = self.tick_us
+        fd_map = self._fd_map()
+        fds = list(fd_map)
+        fd_version = self._fd_signature()
+        wall0_ns = mono()
+        t_start_us = vehicle.t_us
+        next_house_ns = wall0_ns
+        last_poll_ns = wall0_ns
+        self._poll_endpoint()                 # the first heartbeat goes out at once
+        self._flush()
+        next_tick_us = vehicle.t_us + tick_us
+        next_poll_us = vehicle.t_us
+        ticks = 0
+        late_sum_ns = 0
+        late_max_ns = 0
+        while not (self.stop_requested or should_stop()):
+            now_ns = mono()
+            deadline_ns = pacer.deadline_ns(next_tick_us)
+            early_ns = deadline_ns - now_ns
+            if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
+                try:
+                    ready = sel(fds, (), (), early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0)[0]
+                except InterruptedError:       # a signal: go round, check should_stop
+                    ready = ()
+                except (OSError, ValueError):  # an fd closed under us: rebuild the set
+                    ready = ()
+                    fd_map = self._fd_map()
+                    fds = list(fd_map)
+                last_poll_ns = mono()
+                if ready:
+                    self._receive(ready, fd_map)
+                    if self._fd_signature() != fd_version:     # TCP accept/close
+                        fd_map = self._fd_map()
+                        fds = list(fd_map)
+                        fd_version = self._fd_signature()
+                    self._poll_endpoint()      # answer now, not at the next tick
+                    self._flush()
+                if last_poll_ns >= next_house_ns:
+                    next_house_ns = last_poll_ns + 100_000_000
+                    self._housekeeping()
+                if early_ns > MIN_WAIT_NS:
+                    continue
+                now_ns = last_poll_ns
+            # a tick is due
+            late_ns = now_ns - deadline_ns
+            if late_ns > max_lag_ns:
+                stats.slips += 1
+                pacer.reanchor(next_tick_us)
+                late_ns = 0
+            elif late_ns < 0:
+                late_ns = 0
+            late_ns = int(late_ns)
+            late_sum_ns += late_ns
+            if late_ns > late_max_ns:
+                late_max_ns = late_ns
+            b = late_ns // bin_ns
+            hist[b if b < last_bin else last_bin] += 1
+            step()
+            ticks += 1
+            next_tick_us += tick_us
+            if vehicle.t_us < next_poll_us:
+                continue
+            next_poll_us = vehicle.t_us + POLL_PERIOD_US
+            try:
+                out = poll(vehicle.t_us)
+            except Exception as e:
+                stats.handler_errors += 1
+                self._report("poll", e, None)
+                out = None
+            if out:
+                self._send(out)
+                self._flush()
+        stats.ticks += ticks
+        stats.late_sum_us += late_sum_ns / 1000.0
+        stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
+        stats.msgs_out = sum(link.packets_out for link in links)
+        stats.wall_s = (mono() - wall0_ns) * 1e-9
+        stats.vehicle_s = (vehicle.t_us - t_start_us) * 1e-6
+        return stats
+
+    def _flush(self) -> None:
+        for link in self.links:
+            link.flush()
+
+    def _fd_signature(self) -> int:
+        return sum(link.fd_version for link in self.links)
+
+    def _housekeeping(self) -> None:
+        for link in self.links:
+            link.housekeeping()
+        self._collect_gone()
+        if self.housekeeping is not None:
+            try:
+                self.housekeeping()
+            except Exception as e:
+                self.stats.handler_errors += 1
+                self._report("housekeeping", e, None)
+
+    def close(self) -> None:
+        for link in self.links:
+            try:
+                link.flush()
+                link.close()
+            except OSError:
+                pass

@@ -1,0 +1,171 @@
+"""What `mavquad run` assembles: the parameter store (every table, the --params file),
+the plant landed at home, the firmware and its commander, the MAVLink endpoint, the links,
+the .tlog and the run loop; and the orderly shutdown (parameters saved, log closed,
+sockets closed).
+"""
+from __future__ import annotations
+
+import os
+import time
+
+import numpy as np
+
+from firmware_sim.airframe import TABLE_3_1
+from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
+from firmware_sim.mavlink.endpoint import MavlinkEndpoint
+from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
+from firmware_sim.params import ParamStore
+from mavquad.io.mission_file import MissionFileError, load_mission_file
+from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
+from mavquad.io.param_file import ParamFile, ParamFileError, load_params
+from mavquad.sim.plant import Plant, PlantConfig, hover_state
+from mavquad.host.runtime import RunLoop, RunStats
+from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
+from mavquad.io.tlog import TlogWriter, tlog_path
+from mavquad.sim.vehicle import Vehicle, cascade_params
+
+
+class SessionError(RuntimeError):
+    """Cannot start (bad parameter file, unwritable log directory...): one-line reason."""
+
+
+def build_params() -> ParamStore:
+    """Every parameter table the vehicle has, at its defaults (tuned gains)."""
+    store = cascade_params("tuned")
+    for table in (COMMANDER_TABLES, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS):
+        store.add([d for d in table if d.name not in store])
+    return store
+
+
+class Session:
+    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
+                 home=(47.397742, 8.545594, 488.0), params_path=None, seed: int = 0,
+                 log_dir=None, log=None, mission_path=None):
+        self.links = links
+        self.home = home
+        self.warnings: list[str] = []
+        self.params = build_params()
+        self.param_file = None
+        if params_path:
+            try:
+                self.warnings += load_params(self.params, params_path)
+            except (ParamFileError, OSError) as e:
+                raise SessionError(str(e)) from None
+            self.param_file = ParamFile(self.params, params_path)
+        self.tlog = None
+        if log_dir:
+            try:
+                self.tlog = TlogWriter(tlog_path(log_dir))
+            except OSError as e:
+                raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
+        self.rng = np.random.default_rng(seed)
+        self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
+        bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
+        self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
+        self.vehicle = Vehicle(self.params, self.plant, None, battery=self.battery)
+        self._land_at_home()
+        self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
+                                   on_reboot=self._land_at_home,
+                                   guided_is_offboard=(profile == "px4"))
+        self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
+                                        save_params=self._save_params if params_path else None,
+                                        load_params=self._load_params if params_path else None)
+        self._init_mission(params_path, mission_path)
+        self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
+                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
+                            log=log)
+        self.speed = speed
+        self.sysid = sysid
+        self.profile = profile
+
+    def _init_mission(self, params_path, mission_path) -> None:
+        """--mission FILE, else the mission kept beside the --params file (FILE.mission)."""
+        store = self.commander.mission
+        self.mission_store_path = f"{params_path}.mission" if params_path else None
+        self._mission_saved = store.version
+        try:
+            if mission_path:
+                n = load_mission_file(store, mission_path)
+                self.warnings.append(f"mission {mission_path}: {n} items")
+            elif self.mission_store_path and os.path.exists(self.mission_store_path):
+                load_mission_file(store, self.mission_store_path)
+                self._mission_saved = store.version
+        except MissionFileError as e:
+            if mission_path:
+                raise SessionError(str(e)) from None
+            self.warnings.append(f"stored mission not loaded: {e}")
+        self.commander._auto_reset()
+
+    def _save_mission(self) -> None:
+        store = self.commander.mission
+        if self.mission_store_path is None or store.version == self._mission_saved:
+            return
+        try:
+            store.save_wpl(self.mission_store_path)
+            self._mission_saved = store.version
+        except OSError as e:
+            self.warnings.append(f"cannot save the mission: {e.strerror or e}")
+            self._mission_saved = store.version
+
+    def _land_at_home(self) -> None:
+        """Landed, level, rotors stopped, at the origin (and the battery full again)."""
+        self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
+        self.battery.reset()
+
+    def _save_params(self) -> str | None:
+        """PREFLIGHT_STORAGE save: write the --params file now."""
+        if self.param_file is None:
+            return "no parameter file: start with --params FILE"
+        try:
+            self.param_file.save(time.monotonic())
+        except OSError as e:
+            return f"cannot save parameters: {e.strerror or e}"
+        return None
+
+    def _load_params(self) -> str | None:
+        """PREFLIGHT_STORAGE load: read the --params file again."""
+        if self.param_file is None:
+            return "no parameter file: start with --params FILE"
+        try:
+            warnings = load_params(self.params, self.param_file.path)
+        except (ParamFileError, OSError) as e:
+            return str(e)
+        return warnings[0] if warnings else None
+
+    def _housekeeping(self) -> None:
+        self._save_mission()
+        if self.param_file is not None:
+            try:
+                self.param_file.maybe_save(time.monotonic())
+            except OSError as e:
+                self.loop._report("params save", e, None)
+        if self.tlog is not None:
+            self.tlog.flush()
+
+    def banner(self) -> list[str]:
+        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
+                 f"{self.home[0]:.7f},{self.home[1]:.7f},{self.home[2]:g} m, speed {self.speed:g}x"]
+        lines += [f"link {link.describe()}" for link in self.links]
+        lines += self.warnings
+        if self.tlog is not None:
+            lines.append(f"tlog {self.tlog.path}")
+        if self.param_file is not None:
+            lines.append(f"params {self.param_file.path}")
+        lines.append("serving (Ctrl-C to stop)")
+        return lines
+
+    def run(self, should_stop) -> RunStats:
+        return self.loop.run(should_stop)
+
+    def close(self) -> None:
+        """Save parameters, close the log and the sockets (each step even if one fails)."""
+        try:
+            self._save_mission()
+            if self.param_file is not None:
+                self.param_file.close()
+        finally:
+            try:
+                if self.tlog is not None:
+                    self.tlog.close()
+            finally:
+                self.loop.close()

@@ -1,0 +1,358 @@
+"""The batch simulator: N vehicles at once in numpy (the public API for Monte Carlo runs and
+the gain tuner).
+
+The same model functions as the single vehicle (mavquad.model with xp=numpy: every state
+element is an array over vehicles) and the array form of the cascade
+(firmware_sim.batch_cascade), on the same schedule as mavquad.vehicle.Vehicle: physics
+every tick, the attitude and position groups of firmware_sim.rate_group on vehicle time,
+the 100 Hz log taken between control and physics like mavquad.sim's scheduler.  A batch
+vehicle follows its single-vehicle twin to rounding (tests/test_batch.py: 1e-9 relative
+over 10 s).
+
+Per vehicle: airframe (the plant's truth), every cascade parameter (gains, limits, the
+airframe the firmware believes), setpoint and start.  Common to the batch: the model
+(eq. 36 or eq. 39), the loop rates and the wind (constant; no turbulence in the batch).
+A vehicle whose state leaves any sane range is flagged `diverged`; it keeps flying (NaN in
+one element never touches another), and its log past that point is meaningless.
+
+Example (Monte Carlo over mass):
+    afs = [TABLE_3_1.scaled(mass=m) for m in rng.uniform(0.8, 1.2, 500)]
+    r = run_steps((1, 1, -11), math.radians(30), airframes=afs, duration_s=5)
+    r.metrics()["north"].settling_time_s     # one figure per vehicle
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from firmware_sim import frames
+from firmware_sim.airframe import TABLE_3_1, Airframe
+from firmware_sim.control.batch_cascade import BatchCascade, wrap_pi
+from firmware_sim.control.gains import PRESETS
+from firmware_sim.control.param_table import CASCADE_PARAMS
+from firmware_sim.params import ParamError, ParamStore
+from firmware_sim.rate_group import RateGroup, period_us, validate_rates
+
+from mavquad.experiments.batch_metrics import BatchStepMetrics, batch_step_metrics
+from mavquad.sim.model import MODELS, ModelConstants, rotor_inputs
+from mavquad.sim.plant import hover_state
+from mavquad.experiments.step import DOFS, LOG_RATE_HZ
+
+DIVERGED_DISTANCE_M = 1e4       # as mavquad.sim: a run this far off is stopped
+_ZEROED_AT_TOUCHDOWN = [2, 3, 4, 5, 6, 7, 9, 10, 11]    # all but x, y and psi
+
+
+def batch_params(n: int, preset: str = "tuned", overrides: Mapping[str, object] | None = None
+                 ) -> dict[str, np.ndarray]:
+    """Every cascade parameter as an array of n values: the table's defaults, the gain
+    preset, then `overrides` (a scalar for all vehicles or n values each), range-checked
+    against the parameter table."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown gain set {preset!r}; choose from {', '.join(PRESETS)}")
+    store = ParamStore(CASCADE_PARAMS)
+    store.update(PRESETS[preset])
+    out = {name: np.full(n, v) for name, v in store.as_dict().items()}
+    for name, value in (overrides or {}).items():
+        if name not in store:
+            raise ParamError(f"unknown parameter {name!r}")
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+        d = store.definition(name)
+        for v in np.unique(arr):
+            reason = d.check(float(v))
+            if reason is not None:
+                raise ParamError(reason)
+        out[name] = arr
+    return out
+
+
+def _constants(afs: Sequence[Airframe]) -> ModelConstants:
+    """Per-vehicle constants; a constant shared by the whole batch stays a Python float
+    (the same IEEE operations, fewer array operations: (I_y - I_z) is then one float)."""
+    def col(attr):
+        values = [float(getattr(a, attr)) for a in afs]
+        return values[0] if len(set(values)) == 1 else np.array(values)
+    return ModelConstants(col("mass_kg"), col("b_n_s2"), col("d_nm_s2"), col("arm_m"),
+                          col("ixx_kg_m2"), col("iyy_kg_m2"), col("izz_kg_m2"),
+                          col("rotor_inertia_kg_m2"), col("kd_x_n_s_m"), col("kd_y_n_s_m"),
+                          col("kd_z_n_s_m"))
+
+
+class BatchPlant:
+    """mavquad.plant.Plant for N vehicles (rotors clipped, optional lag, ground, wind)."""
+
+    def __init__(self, airframes: Sequence[Airframe], model: str = "full",
+                 wind_xyz_m_s=(0.0, 0.0, 0.0), dt_s: float = 1e-3):
+        if model not in MODELS:
+            raise ValueError(f"model must be one of {sorted(MODELS)}, got {model!r}")
+        self.n = len(airframes)
+        self.airframes = list(airframes)
+        self.c = _constants(self.airframes)
+        self.deriv = MODELS[model]
+        self.wind = tuple(wind_xyz_m_s)
+        self.dt_s = dt_s
+        self.hover_w_sq = np.array([a.hover_w_sq for a in self.airframes])
+        self.w_sq_max = np.array([a.max_w_sq for a in self.airframes])
+        self.w_max = np.sqrt(self.w_sq_max)
+        tau = np.array([a.motor_tau_s for a in self.airframes])
+        self.lagged = tau > 0.0
+        self.any_lag = bool(self.lagged.any())
+        # math.exp, as the scalar plant computes it each step (dt is fixed here)
+        self.lag_a = np.array([math.exp(-dt_s / t) if t > 0.0 else 0.0 for t in tau])
+        self.weight_n = np.broadcast_to(self.c.mass_kg * self.c.g, (self.n,))
+
+    def reset(self, state, on_ground=None) -> None:
+        """state: 12 rows (arrays over vehicles) [paper frame]; rotors at hover (airborne)
+        or stopped (on the ground), as Plant.reset."""
+        self.state = np.array([np.broadcast_to(np.asarray(v, dtype=float), (self.n,))
+                               for v in state])
+        self.on_ground = (np.zeros(self.n, dtype=bool) if on_ground is None
+                          else np.broadcast_to(np.asarray(on_ground, dtype=bool), (self.n,)).copy())
+        w = np.where(self.on_ground, 0.0, np.sqrt(self.hover_w_sq))
+        self.rotor_w = (w, w, w, w)
+        self._target = self.rotor_w
+        self._new_command = False
+        self.inputs = rotor_inputs(*self.rotor_w, self.c)
+
+    def set_command(self, cmd) -> None:
+        """Plant._rotors: NaN/negative -> 0, above the limit -> the limit, then sqrt."""
+        w_sq_max = self.w_sq_max
+        target = []
+        for q in cmd:
+            q = np.where(q > 0.0, q, 0.0)
+            q = np.where(q > w_sq_max, w_sq_max, q)
+            target.append(np.sqrt(q))
+        self._target = tuple(target)
+        self._new_command = True
+
+    def step(self) -> None:
+        """Plant.step for every vehicle."""
+        if self.any_lag:
+            a = self.lag_a
+            self.rotor_w = tuple(np.where(self.lagged, t + (w - t) * a, t)
+                                 for t, w in zip(self._target, self.rotor_w))
+            self.inputs = rotor_inputs(*self.rotor_w, self.c)
+        elif self._new_command:   # ideal rotors: speeds, hence inputs, change with the command
+            self.rotor_w = self._target
+            self.inputs = rotor_inputs(*self.rotor_w, self.c)
+        self._new_command = False
+        u, s = self.inputs, self.state
+        grounded = None
+        if self.on_ground.any():
+            grounded = self.on_ground & (u[0] <= self.weight_n)   # resting: stays put
+            self.on_ground = grounded
+        new = rk4_stacked(self.deriv, s, self.dt_s, u, self.c, self.wind, np)
+        below = new[2] <= 0.0
+        if below.any():
+            touch = below & (new[5] <= 0.0)        # touchdown: level, at rest, on z = 0
+            self.on_ground = self.on_ground | touch
+            new[np.ix_(_ZEROED_AT_TOUCHDOWN, touch)] = 0.0
+            new[2, below] = 0.0
+        if grounded is not None:
+            new[:, grounded] = s[:, grounded]
+        self.state = new
+
+
+def rk4_stacked(f, s, dt, *args):
+    """mavquad.model.rk4_step on a stacked (12, N) state: the same operations element by
+    element (s + h/2 k1, ..., s + h/6 (k1 + 2 (k2 + k3) + k4)), 5 numpy calls per stage
+    instead of 24, with the same derivative function f."""
+    h2 = 0.5 * dt
+    a = np.array(f(s, *args))
+    b = np.array(f(s + h2 * a, *args))
+    c = np.array(f(s + h2 * b, *args))
+    d = np.array(f(s + dt * c, *args))
+    return s + (dt / 6.0) * (a + 2.0 * (b + c) + d)
+
+
+@dataclass
+class BatchLog:
+    """Samples at the log rate: t_s (T,), state (T, 12, N) [paper frame], rotor_w (T, 4, N),
+    setpoint (4, N) [paper frame x, y, z, psi], attitude setpoint (T, 2, N) (phi, theta)."""
+    t_s: np.ndarray
+    state: np.ndarray
+    rotor_w: np.ndarray
+    attitude_sp: np.ndarray
+    setpoint: np.ndarray
+
+    def column(self, name: str) -> np.ndarray:
+        """A mavquad.flight_log column (NED/FRD names) as a (T, N) array."""
+        s = self.state
+        paper = {"north_m": s[:, 0], "east_m": -s[:, 1], "down_m": -s[:, 2],
+                 "vn_m_s": s[:, 3], "ve_m_s": -s[:, 4], "vd_m_s": -s[:, 5],
+                 "roll_rad": s[:, 6], "pitch_rad": -s[:, 7], "yaw_rad": wrap_pi(-s[:, 8]),
+                 "p_rad_s": s[:, 9], "q_rad_s": -s[:, 10], "r_rad_s": -s[:, 11],
+                 "roll_sp_rad": self.attitude_sp[:, 0], "pitch_sp_rad": -self.attitude_sp[:, 1]}
+        if name in paper:
+            return paper[name]
+        if name.startswith("w") and name.endswith("_rad_s"):
+            return self.rotor_w[:, int(name[1]) - 1]
+        if name == "t_s":
+            return np.repeat(self.t_s[:, None], s.shape[2], axis=1)
+        raise KeyError(name)
+
+
+class BatchSim:
+    """N vehicles: plant + cascade on the Vehicle's schedule, holding position setpoints."""
+
+    def __init__(self, airframes: Sequence[Airframe] | Airframe, params: Mapping[str, object],
+                 *, n: int | None = None, model: str = "full", physics_hz: int = 1000,
+                 wind_xyz_m_s=(0.0, 0.0, 0.0)):
+        if isinstance(airframes, Airframe):
+            if n is None:
+                raise ValueError("give n with a single airframe")
+            airframes = [airframes] * n
+        self.n = len(airframes)
+        att_hz, pos_hz = _common_rate(params, "ATT_RATE_HZ"), _common_rate(params, "POS_RATE_HZ")
+        validate_rates(physics_hz, att_hz, pos_hz)
+        self.period_us = period_us(physics_hz)
+        self.plant = BatchPlant(airframes, model, wind_xyz_m_s, self.period_us / 1e6)
+        self.cascade = BatchCascade(params, self.n)
+        self.position_group = RateGroup(pos_hz)
+        self.attitude_group = RateGroup(att_hz)
+        self.t_us = 0
+        self.setpoint = None
+        self.diverged = np.zeros(self.n, dtype=bool)
+
+    def start(self, state, setpoint) -> None:
+        """state: 12 rows [paper frame]; setpoint (x, y, z, psi) rows, finite [paper frame]."""
+        sp = tuple(np.broadcast_to(np.asarray(v, dtype=float), (self.n,)).copy() for v in setpoint)
+        if len(sp) != 4 or not all(np.isfinite(v).all() for v in sp):
+            raise ValueError("the batch tracks finite position and heading setpoints (x, y, z, psi)")
+        self.setpoint = sp
+        self.plant.reset(state)
+        self.cascade.reset()
+
+    def tick(self) -> bool:
+        """One physics tick; True when the attitude loop ran (the motor command changed)."""
+        t, state = self.t_us, self.plant.state
+        dt_pos = self.position_group.due(t)
+        if dt_pos:
+            self.cascade.position_step(state, self.setpoint, dt_pos)
+        dt_att = self.attitude_group.due(t)
+        ran = bool(dt_att)
+        if ran:
+            self.plant.set_command(self.cascade.attitude_step(state, dt_att))
+        return ran
+
+    def run(self, duration_s: float, log_hz: int | None = LOG_RATE_HZ) -> BatchLog | None:
+        end_us = self.t_us + int(round(duration_s * 1e6))
+        log_group = RateGroup(log_hz, self.t_us) if log_hz else None
+        n_log = -(-(end_us - self.t_us) // period_us(log_hz)) if log_hz else 0
+        states = np.empty((n_log, 12, self.n))
+        rotors = np.empty((n_log, 4, self.n))
+        att_sp = np.empty((n_log, 2, self.n))
+        times = np.empty(n_log)
+        k = 0
+        plant = self.plant
+        with np.errstate(all="ignore"):
+            while self.t_us < end_us:
+                self.tick()
+                if log_group is not None and log_group.due(self.t_us):
+                    times[k] = self.t_us / 1e6
+                    states[k] = plant.state
+                    rotors[k] = plant.rotor_w
+                    att_sp[k] = self.cascade.attitude_sp[:2]
+                    self._check_divergence(plant.state)
+                    k += 1
+                plant.step()
+                self.t_us += self.period_us
+            self._check_divergence(plant.state)
+        if log_group is None:
+            return None
+        return BatchLog(times[:k], states[:k], rotors[:k], att_sp[:k], np.array(self.setpoint[:4]))
+
+    def _check_divergence(self, s) -> None:
+        x, y = s[0], s[1]
+        ok = np.ones(self.n, dtype=bool)
+        for v in s:
+            ok &= np.isfinite(v)
+        ok &= (np.abs(x - self.setpoint[0]) <= DIVERGED_DISTANCE_M)
+        ok &= (np.abs(y - self.setpoint[1]) <= DIVERGED_DISTANCE_M)
+        self.diverged |= ~ok
+
+
+def _common_rate(params: Mapping[str, object], name: str) -> int:
+    values = np.unique(np.asarray(params[name], dtype=float))
+    if len(values) != 1:
+        raise ValueError(f"{name} must be the same for every vehicle of a batch")
+    return int(values[0])
+
+
+@dataclass
+class BatchStepResult:
+    log: BatchLog
+    to_ned: np.ndarray          # (3, N)
+    to_yaw_rad: np.ndarray      # (N,)
+    diverged: np.ndarray        # (N,) bool
+    w_max: np.ndarray           # (N,) rotor speed limit [rad/s]
+
+    def column(self, name: str) -> np.ndarray:
+        return self.log.column(name)
+
+    def metrics(self) -> dict[str, BatchStepMetrics]:
+        """mavquad.metrics.step_metrics per degree of freedom, one value per vehicle."""
+        t = self.log.t_s
+        targets = {"north_m": self.to_ned[0], "east_m": self.to_ned[1], "down_m": self.to_ned[2],
+                   "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": self.to_yaw_rad}
+        return {name: batch_step_metrics(t, self.column(col), targets[col], angle=angle)
+                for name, col, angle in DOFS}
+
+    @property
+    def peak_motor_fraction(self) -> np.ndarray:
+        """Per vehicle: max rotor speed / limit over the logged samples (as mavquad.sim)."""
+        return (self.log.rotor_w.max(axis=1) / self.w_max).max(axis=0)
+
+    @property
+    def saturated_fraction(self) -> np.ndarray:
+        """Per vehicle: share of logged samples with a rotor at its limit."""
+        return ((self.log.rotor_w.max(axis=1) / self.w_max) >= 0.999).mean(axis=0)
+
+    @property
+    def max_tilt_rad(self) -> np.ndarray:
+        """Per vehicle: the largest tilt of the body z axis from the vertical."""
+        s = self.log.state
+        return np.arccos(np.clip(np.cos(s[:, 6]) * np.cos(s[:, 7]), -1.0, 1.0)).max(axis=0)
+
+
+def run_steps(to_ned, to_yaw_rad=0.0, *, from_ned=(0.0, 0.0, -10.0), duration_s: float = 5.0,
+              airframes: Sequence[Airframe] | Airframe = TABLE_3_1, n: int | None = None,
+              gains: str = "tuned", params_override: Mapping[str, object] | None = None,
+              model: str = "full", physics_hz: int = 1000) -> BatchStepResult:
+    """mavquad.sim.run_step for many vehicles: each starts at rest in hover at from_ned and
+    steps to to_ned / to_yaw_rad at t = 0.  Positions (3,) or (3, N) [m; NED], yaws scalar
+    or (N,) [rad], params_override per mavquad.batch.batch_params."""
+    to_ned = np.asarray(to_ned, dtype=float)
+    from_ned = np.asarray(from_ned, dtype=float)
+    yaw = np.asarray(to_yaw_rad, dtype=float)
+    if n is None:      # the batch size: from whichever argument is per vehicle
+        sizes = [a.shape[-1] for a in (to_ned, from_ned) if a.ndim == 2]
+        sizes += [yaw.shape[0]] if yaw.ndim == 1 else []
+        sizes += [len(airframes)] if not isinstance(airframes, Airframe) else []
+        sizes += [np.shape(v)[0] for v in (params_override or {}).values() if np.ndim(v) == 1]
+        n = max(sizes, default=1)
+    to_ned = np.broadcast_to(to_ned.reshape(3, -1), (3, n))
+    from_ned = np.broadcast_to(from_ned.reshape(3, -1), (3, n))
+    yaw = np.broadcast_to(yaw, (n,))
+    sim = BatchSim(airframes, batch_params(n, gains, params_override), n=n, model=model,
+                   physics_hz=physics_hz)
+    x0, y0, z0 = frames.paper_from_ned(*from_ned)
+    x, y, z = frames.paper_from_ned(*to_ned)
+    sim.start(hover_state(x0, y0, z0), (x, y, z, wrap_pi(-yaw)))
+    log = sim.run(duration_s)
+    return BatchStepResult(log, np.array(to_ned), np.array(yaw), sim.diverged.copy(), sim.plant.w_max)
+
+
+def benchmark(n_vehicles: int = 1000, seconds: float = 2.0, model: str = "full") -> float:
+    """Vehicle-steps (physics ticks x vehicles) per wall second of the batch flying the
+    standard step with the tuned gains for `seconds` of vehicle time, 100 Hz log included."""
+    sim = BatchSim(TABLE_3_1, batch_params(n_vehicles), n=n_vehicles, model=model)
+    sim.start(hover_state(0.0, 0.0, 10.0), (1.0, -1.0, 11.0, math.radians(-30.0)))
+    t0 = time.perf_counter()
+    sim.run(seconds)
+    wall = time.perf_counter() - t0
+    ticks = int(round(seconds * 1e6)) // sim.period_us
+    return ticks * n_vehicles / wall

@@ -1,0 +1,88 @@
+"""One vehicle: the plant and the firmware, stepped together on the physics tick.
+
+Data flow of one tick (ARCHITECTURE.md): sensor sample at t -> firmware.update(sample, t)
+-> motor command -> plant.step(command, dt) -> t + dt.  Nothing else crosses the seam.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from firmware_sim.airframe import TABLE_3_1, Airframe
+from firmware_sim.firmware import Firmware, SetpointSource
+from firmware_sim.control.gains import PRESETS
+from firmware_sim.control.param_table import CASCADE_PARAMS
+from firmware_sim.params import ParamStore
+from firmware_sim.rate_group import period_us, validate_rates
+from firmware_sim.types import SensorSample
+
+from mavquad.sim.plant import Plant, PlantConfig
+
+DEFAULT_PHYSICS_HZ = 1000
+BATTERY_PERIOD_US = 10_000   # the battery's state changes over minutes: update at 100 Hz
+
+
+class Vehicle:
+    def __init__(self, params: ParamStore, plant: Plant, setpoint_source: SetpointSource | None = None,
+                 physics_hz: int = DEFAULT_PHYSICS_HZ, battery=None):
+        validate_rates(physics_hz, params["ATT_RATE_HZ"], params["POS_RATE_HZ"])
+        self.params = params
+        self.plant = plant
+        self.firmware = Firmware(params, setpoint_source)
+        self.physics_hz = physics_hz
+        self.period_us = period_us(physics_hz)
+        self.dt_s = self.period_us / 1e6
+        self.battery = battery
+        self._battery_due_us = 0
+        self.t_us = 0
+        self.motor_command = self.firmware.motor_command
+
+    def sample(self) -> SensorSample:
+        if self.battery is not None:
+            volts, amps = self.battery.voltage_v, self.battery.current_a
+        else:
+            volts = amps = math.nan
+        return SensorSample(self.t_us, self.plant.estimate(), self.plant.on_ground, volts, amps)
+
+    def control(self) -> None:
+        """First half of a tick: the firmware reads the sample at t and commands the motors
+        (skipped while none of its rate groups is due: the ESCs hold the last command)."""
+        if self.t_us >= self.firmware.next_due_us:
+            self.motor_command = self.firmware.update(self.sample(), self.t_us)
+
+    def advance(self) -> None:
+        """Second half: the plant flies the command for one period; t moves on."""
+        self.plant.step(self.motor_command, self.dt_s)
+        if self.battery is not None and self.t_us >= self._battery_due_us:
+            # drained at 100 Hz for the 10 ms ahead at this tick's rotor speeds (the
+            # power follows the 400 Hz motor commands; over 10 ms the difference is far
+            # below the pack model's accuracy)
+            self._battery_due_us = self.t_us + BATTERY_PERIOD_US
+            self.battery.step(self.plant.rotor_w, BATTERY_PERIOD_US / 1e6)
+        self.t_us += self.period_us
+
+    def step(self) -> None:
+        """One physics tick."""
+        self.control()
+        self.advance()
+
+
+def cascade_params(preset: str = "tuned") -> ParamStore:
+    """A parameter store with the cascade's table and a gain preset applied."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown gain set {preset!r}; choose from {', '.join(PRESETS)}")
+    store = ParamStore(CASCADE_PARAMS)
+    store.update(PRESETS[preset])
+    return store
+
+
+def build_vehicle(setpoint_source: SetpointSource | None, *, preset: str = "tuned",
+                  model: str = "full", airframe: Airframe = TABLE_3_1, seed: int = 0,
+                  physics_hz: int = DEFAULT_PHYSICS_HZ, plant_config: PlantConfig | None = None,
+                  params: ParamStore | None = None) -> Vehicle:
+    """Firmware + plant; the plant's airframe may differ from the firmware's belief."""
+    params = params if params is not None else cascade_params(preset)
+    config = plant_config if plant_config is not None else PlantConfig(model=model)
+    plant = Plant(airframe, config, np.random.default_rng(seed))
+    return Vehicle(params, plant, setpoint_source, physics_hz)
