@@ -45,6 +45,31 @@ class Firmware:
         self.motor_command: MotorCommand = MOTORS_OFF
         self._active = False
 
+    # --- what the commander reads of the cascade (no reaching into it) ------------------
+    @property
+    def hover_thrust_n(self) -> float:
+        """U1 that carries the weight, in the mixer's units [N]."""
+        return self.cascade.hover_thrust_n
+
+    @property
+    def max_thrust_n(self) -> float:
+        """U1 with every motor at its limit, in the mixer's units [N]."""
+        return self.cascade.max_thrust_n
+
+    @property
+    def motor_w_sq_max(self) -> float:
+        """The motor limit the firmware believes [rad^2/s^2]."""
+        return self.cascade.w_sq_max
+
+    def reset_cascade(self) -> None:
+        """Clear every integrator and filter (arming, lift-off, touchdown)."""
+        self.cascade.reset()
+
+    def reset_horizontal_integrators(self) -> None:
+        """Clear the x/y position integrators (ALT_HOLD: they would tilt the sticks' zero)."""
+        self.cascade.position.x.reset()
+        self.cascade.position.y.reset()
+
     @property
     def next_due_us(self) -> int:
         """The next vehicle time at which update() has work to do; before it, update()
