@@ -212,7 +212,7 @@ def test_reposition_needs_flight(rig):
 
 def test_set_speed_and_home(rig):
     assert rig.c.set_speed(3.0, None) is None
-    assert rig.c._wp_speeds()[0] == 3.0
+    assert rig.c.ctx.wp_speeds()[0] == 3.0
     assert "above" in rig.c.set_speed(500.0, None)
     assert rig.c.set_home(float("nan"), 0.0, 0.0) == "home not finite"
     assert "too far" in rig.c.set_home(HOME[0] + 1.0, HOME[1], HOME[2])

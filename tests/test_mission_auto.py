@@ -47,7 +47,7 @@ def fly(s, seconds, until=None):
         s._note(got)
         out += got
         for m in of_type(got, "MISSION_ITEM_REACHED"):
-            e = s.session.commander._sample.estimate
+            e = s.session.commander.sample.estimate
             reached.append((m.seq, frames.ned_from_paper(e.x_m, e.y_m, e.z_m)))
         if until is not None and until():
             break
@@ -69,7 +69,7 @@ def test_square_at_10_m_then_rtl_ends_disarmed_at_home():
     for (seq, pos), (n, e) in zip(reached[:4], SQUARE_NE):
         assert math.dist(pos, (n, e, -10.0)) < 1.0, seq               # within param2 = 1 m
     assert s.last["MISSION_CURRENT"].mission_state == M.MISSION_STATE_COMPLETE
-    e = c._sample.estimate
+    e = c.sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0 and c.land_detector.landed
     states = {m.landed_state for m in of_type(out, "EXTENDED_SYS_STATE")}
     assert {M.MAV_LANDED_STATE_TAKEOFF, M.MAV_LANDED_STATE_IN_AIR, M.MAV_LANDED_STATE_LANDING} <= states
@@ -97,7 +97,7 @@ def test_seq0_rule(profile):
     south = [0.0]
 
     def watch():
-        e = c._sample.estimate
+        e = c.sample.estimate
         south[0] = max(south[0], -e.x_m)
         return not c.armed
     reached, _ = fly(s, 120.0, until=watch)
@@ -125,13 +125,13 @@ def test_jump_delay_speed_and_hold_at_the_end():
     assert c.arm() is None
     done = lambda: c.mission.state == M.MISSION_STATE_COMPLETE
     speeds = []
-    reached, _ = fly(s, 90.0, until=lambda: speeds.append(math.hypot(c._sample.estimate.vx_m_s,
-                                                                      c._sample.estimate.vy_m_s)) or done())
+    reached, _ = fly(s, 90.0, until=lambda: speeds.append(math.hypot(c.sample.estimate.vx_m_s,
+                                                                      c.sample.estimate.vy_m_s)) or done())
     assert [seq for seq, _ in reached] == [0, 2, 3, 2, 3, 6]
     assert max(speeds) < 2.6                    # DO_CHANGE_SPEED 2 m/s honoured
     assert c.armed and c.flying and c.mode == "AUTO"
     fly(s, 5.0)
-    e = c._sample.estimate
+    e = c.sample.estimate
     assert math.hypot(e.x_m - 3.0, e.y_m) < 0.5 and abs(e.z_m - 5.0) < 0.5      # holds there
 
 
@@ -187,7 +187,7 @@ def test_do_only_loop_holds_and_far_waypoint_brakes():
     assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED
     assert c.arm() is None
     fly(s, 15.0)
-    e = c._sample.estimate
+    e = c.sample.estimate
     assert c.armed and c.mode == "AUTO" and abs(e.z_m - 4.0) < 0.5 and math.hypot(e.x_m, e.y_m) < 0.5
     assert s.ep.handler_errors == 0
     # a waypoint farther than HOME_MAX_DIST from the origin: AUTO refused with the reason
@@ -200,5 +200,5 @@ def test_do_only_loop_holds_and_far_waypoint_brakes():
     assert "AUTO: mission item 0: target farther than HOME_MAX_DIST (20000 m)" in said, said
     fly(s, 2.0)
     assert c.mode == "BRAKE"                 # still holding where it was
-    e = c._sample.estimate
+    e = c.sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0

@@ -113,5 +113,5 @@ def test_wpl_home_at_item_0_flown_in_auto(tmp_path):
         n, e = [(a, b) for a, b in [(15.0, 0.0), (15.0, 15.0), (0.0, 15.0)]][seq - 2]
         assert math.dist(pos, (n, e, -8.0)) < 1.5, seq
     assert not c.armed
-    e = c._sample.estimate
+    e = c.sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0

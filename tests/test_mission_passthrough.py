@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 
 from firmware_sim import frames
-from firmware_sim.modes.auto_mode import PASS_BOUND_FRAC
+from firmware_sim.modes.auto import PASS_BOUND_FRAC
 from firmware_sim.nav.trajectory import MIN_CORNER_SPEED_M_S, Trajectory, plan_corner
 from test_mission_auto import M, Stack, fly, item
 from test_mission_protocol import upload

@@ -1,6 +1,7 @@
-"""Failsafes of the Commander (mixin): ground-station link, offboard stream, battery and
-manual input.  Every threshold is a parameter, every delay counts in vehicle time (the
-samples' t_us), every event is announced by a STATUSTEXT and shows in the heartbeat mode.
+"""The failsafes: ground-station link, offboard stream, battery and manual input, watched by
+one component that *requests* a mode through the arbiter (arbiter.py).  Every threshold is a
+parameter, every delay counts in vehicle time (the samples' t_us), every event is announced
+by a STATUSTEXT and shows in the heartbeat mode.
 
 - GCS link (ArduPilot's FS_GCS_*): once a ground station's HEARTBEAT has been seen, none
   for FS_GCS_TIMEOUT s while armed -> FS_GCS_ENABLE's action (off by default and then
@@ -23,14 +24,18 @@ samples' t_us), every event is announced by a STATUSTEXT and shows in the heartb
   mode would hold the throttle); the climb-rate and position modes centre the sticks and
   hold, announced once.
 
-Who owns the mode: a failsafe remembers the mode it put the vehicle in.  When the mode is
-anything else, somebody chose it (a command, a mission, another failsafe), and the failsafe
-lets go: it never switches the vehicle back over a choice made since.
+Who owns the mode: a failsafe that switches (or claims) a mode owns it in the arbiter.  Once
+somebody else has switched (a command, a mission, the fence, another failsafe), the
+failsafe lets go: it never switches the vehicle back over a choice made since.
 """
 from __future__ import annotations
 
 import math
+from typing import Callable
 
+from firmware_sim.commander.arbiter import PILOT, ModeArbiter
+from firmware_sim.modes.context import ModeContext
+from firmware_sim.modes.guided import Guided
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
 SEV_CRITICAL, SEV_WARNING, SEV_INFO = 2, 4, 6
@@ -63,47 +68,60 @@ class Failsafe:
 
 
 class Failsafes:
-    """The failsafe checks of the Commander (mixin: uses its attributes)."""
+    """The failsafe checks, run each position-loop update while armed."""
 
-    def _failsafes_reset(self) -> None:
-        self.failsafe: Failsafe | None = None
+    def __init__(self, ctx: ModeContext, arbiter: ModeArbiter, guided: Guided,
+                 disarm: Callable[[str], None]):
+        self.ctx, self.arbiter, self.guided, self._disarm = ctx, arbiter, guided, disarm
+        self.reset()
+
+    def reset(self) -> None:
+        """At boot."""
+        self.active: Failsafe | None = None
         self._gcs_seen_us: int | None = None
         self._gcs_lost = False
-        self._offboard_t_us = -(1 << 62)
         self._sticks_lost_told = False
-        self._batt_low_since = self._batt_crt_since = None
-        self._batt_fs_level = 0                  # 0 none, 1 low, 2 critical (latched)
+        self._batt_since: dict[int, int | None] = {1: None, 2: None}   # level -> below since
+        self.battery_level = 0                   # 0 none, 1 low, 2 critical (latched)
+
+    def armed(self) -> None:
+        """At arming: no failsafe, the battery latch released."""
+        self.battery_level = 0
+        self.active = None
 
     # --- inputs from the MAVLink layer ------------------------------------------------
     def gcs_heartbeat(self) -> None:
         """A ground station's HEARTBEAT arrived (counted at the last update's vehicle time)."""
-        self._gcs_seen_us = self._t_us
+        self._gcs_seen_us = self.ctx.t_us
         if self._gcs_lost:
             self._gcs_lost = False
-            self.message(SEV_INFO, "GCS link regained")
+            self.ctx.message(SEV_INFO, "GCS link regained")
 
-    def _offboard_setpoint(self) -> None:
-        """A streamed GUIDED/OFFBOARD target arrived (guided.py calls this)."""
-        self._offboard_t_us = self._t_us
-
-    # --- the checks, each position-loop update while armed -----------------------------
-    def _failsafes(self) -> None:
-        fs = self.failsafe
-        if fs is not None and self.mode != fs.mode:
-            self.failsafe = None                 # somebody chose another mode: let go
+    # --- the checks ---------------------------------------------------------------------
+    def check(self) -> None:
+        fs = self.active
+        if fs is not None and self.arbiter.owner is not fs:
+            self.active = None                   # somebody chose another mode: let go
         self._check_gcs()
         self._check_offboard()
         self._check_manual()
         self._check_battery()
 
     def _take_over(self, cause: str, mode: str, text: str) -> None:
-        self.message(SEV_CRITICAL, text)
-        if mode != self.mode:
-            self._enter_mode(mode)
-        self.failsafe = Failsafe(cause, mode, self._t_us)
+        self.ctx.message(SEV_CRITICAL, text)
+        fs = Failsafe(cause, mode, self.ctx.t_us)
+        self._request(mode, fs)
+        self.active = fs
+
+    def _request(self, mode: str, fs: Failsafe) -> None:
+        if mode != self.arbiter.mode:
+            self.arbiter.switch(mode, by=fs)
+        else:
+            self.arbiter.claim(fs)
 
     def _check_gcs(self) -> None:
-        p, t = self.params, self._t_us
+        ctx = self.ctx
+        p, t, mode_now = ctx.params, ctx.t_us, self.arbiter.mode
         action = int(p["FS_GCS_ENABLE"])
         if action == 0:
             # off: not even a message, as ArduPilot.  (At a raised --speed a client's 1 Hz
@@ -114,82 +132,88 @@ class Failsafes:
         if seen is None or self._gcs_lost or t - seen <= p["FS_GCS_TIMEOUT"] * 1e6:
             return
         self._gcs_lost = True
-        if self.land_detector.landed and not self.flying:
-            self.message(SEV_CRITICAL, "GCS link lost: disarmed on the ground")
+        if ctx.land_detector.landed and not ctx.flight.flying:
+            ctx.message(SEV_CRITICAL, "GCS link lost: disarmed on the ground")
             self._disarm("Disarmed: GCS failsafe")
             return
         mode = GCS_ACTION_MODES[action]
-        if action == 2 and self.mode == "AUTO":
-            self.message(SEV_CRITICAL, "GCS link lost: continuing the mission")
+        if action == 2 and mode_now == "AUTO":
+            ctx.message(SEV_CRITICAL, "GCS link lost: continuing the mission")
             return
-        if self.mode in ("RTL", "LAND") or (mode == "RTL" and self._auto_in_landing()):
-            self.message(SEV_CRITICAL, f"GCS link lost: already {self.mode}")
+        auto_landing = mode_now == "AUTO" and self.arbiter.active.in_landing(ctx)
+        if mode_now in ("RTL", "LAND") or (mode == "RTL" and auto_landing):
+            ctx.message(SEV_CRITICAL, f"GCS link lost: already {mode_now}")
             return
         self._take_over("gcs", mode, f"GCS link lost: {mode}")
 
     def _check_offboard(self) -> None:
-        if not self.guided_is_offboard:
+        g = self.guided
+        if not g.offboard:
             return
-        p, t = self.params, self._t_us
-        fresh = t - self._offboard_t_us <= p["COM_OF_LOSS_T"] * 1e6
-        fs = self.failsafe
+        ctx = self.ctx
+        p, t = ctx.params, ctx.t_us
+        fresh = t - g.stream_t_us <= p["COM_OF_LOSS_T"] * 1e6
+        fs = self.active
         if fs is not None and fs.cause == "offboard":
-            if fresh and self.flying and not fs.acted:
-                self.failsafe = None
-                self.message(SEV_INFO, "Offboard setpoints resumed: Offboard")
-                self._enter_mode("GUIDED")      # applies the pending target (guided.py)
+            if fresh and ctx.flight.flying and not fs.acted:
+                self.active = None
+                ctx.message(SEV_INFO, "Offboard setpoints resumed: Offboard")
+                self.arbiter.switch("GUIDED", by=PILOT)   # the user's mode; applies the pending target
                 return
             if not fs.acted and t - fs.t_us >= p["COM_FAIL_ACT_T"] * 1e6:
                 mode = OFFBOARD_ACTION_MODES[int(p["COM_OBL_RC_ACT"])]
-                self.message(SEV_CRITICAL, f"Offboard lost: {mode}")
-                if mode != self.mode:
-                    self._enter_mode(mode)
+                ctx.message(SEV_CRITICAL, f"Offboard lost: {mode}")
+                self._request(mode, fs)
                 fs.mode, fs.acted = mode, True
             return
-        if (self.mode == "GUIDED" and self.flying and self.takeoff_z is None and self.guided.streamed
-                and not fresh):
+        if (self.arbiter.mode == "GUIDED" and ctx.flight.flying and ctx.flight.takeoff_z is None
+                and g.target.streamed and not fresh):
             delay = p["COM_FAIL_ACT_T"]
             mode = OFFBOARD_ACTION_MODES[int(p["COM_OBL_RC_ACT"])]
             self._take_over("offboard", "BRAKE", f"Offboard lost: Hold, {mode} in {delay:g} s")
 
     def _check_manual(self) -> None:
-        if self._sticks_fresh():
+        ctx = self.ctx
+        if ctx.sticks_fresh():
             if self._sticks_lost_told:
                 self._sticks_lost_told = False
-                self.message(SEV_INFO, "Manual control regained")
+                ctx.message(SEV_INFO, "Manual control regained")
             return
-        if self.mode == "STABILIZE" and not self.land_detector.landed:
+        active = self.arbiter.active
+        if active.manual_throttle and not ctx.land_detector.landed:
             # nothing would hold the throttle: land
             self._take_over("manual", "LAND", "Manual control lost: LAND")
             self._sticks_lost_told = True
-        elif (self.mode in ("ALT_HOLD", "LOITER", "POSHOLD") and self._sticks is not None
-              and self.flying and not self._sticks_lost_told):
+        elif (active.pilot_climb and ctx.sticks.last is not None
+              and ctx.flight.flying and not self._sticks_lost_told):
             self._sticks_lost_told = True
-            self.message(SEV_WARNING, "Manual control lost: sticks centred, holding")
+            ctx.message(SEV_WARNING, "Manual control lost: sticks centred, holding")
 
     def _check_battery(self) -> None:
-        p, t = self.params, self._t_us
-        v = self._sample.battery_v
-        if not (math.isfinite(v) and self.flying):
+        ctx = self.ctx
+        p, t = ctx.params, ctx.t_us
+        v = ctx.sample.battery_v
+        if not (math.isfinite(v) and ctx.flight.flying):
             return
-        for level, name, since_attr, act in ((2, "BATT_CRT_VOLT", "_batt_crt_since", "BATT_FS_CRT_ACT"),
-                                             (1, "BATT_LOW_VOLT", "_batt_low_since", "BATT_FS_LOW_ACT")):
+        for level, name, act in ((2, "BATT_CRT_VOLT", "BATT_FS_CRT_ACT"),
+                                 (1, "BATT_LOW_VOLT", "BATT_FS_LOW_ACT")):
             limit = p[name]
             if not (limit > 0.0 and v < limit):
-                setattr(self, since_attr, None)
+                self._batt_since[level] = None
                 continue
-            since = getattr(self, since_attr)
+            since = self._batt_since[level]
             if since is None:
-                setattr(self, since_attr, t)
-            elif t - since >= p["BATT_LOW_TIMER"] * 1e6 and self._batt_fs_level < level:
-                self._batt_fs_level = level
+                self._batt_since[level] = t
+            elif t - since >= p["BATT_LOW_TIMER"] * 1e6 and self.battery_level < level:
+                self.battery_level = level
                 word = "critical" if level == 2 else "low"
                 target = {1: "LAND", 2: "RTL"}.get(int(p[act]))
                 text = f"Battery {word} ({v:.1f} V)"
+                mode_now = self.arbiter.mode
                 if target is None:
-                    self.message(SEV_CRITICAL, text)
-                elif self.mode == "LAND" or (target == "RTL" and self.mode == "RTL"):
-                    self.message(SEV_CRITICAL, f"{text}: already {self.mode}")
+                    ctx.message(SEV_CRITICAL, text)
+                elif mode_now == "LAND" or (target == "RTL" and mode_now == "RTL"):
+                    ctx.message(SEV_CRITICAL, f"{text}: already {mode_now}")
                 else:
                     self._take_over("battery", target, f"{text}: {target}")
                 return

@@ -1,0 +1,36 @@
+"""LOITER (PX4: Position) and POSHOLD: the whole cascade; the sticks move the position
+setpoint as a body-relative velocity (LOIT_SPEED_MS, LOIT_ACC_MAX_M).  POSHOLD is LOITER
+here (ArduCopter's POSHOLD differs only in stick feel)."""
+from __future__ import annotations
+
+import math
+
+from firmware_sim.frames import paper_rates_from_frd
+from firmware_sim.modes.base import LEASH_XY_M, LEASH_Z_M, pos_setpoint
+from firmware_sim.modes.context import ModeContext
+from firmware_sim.modes.pilot_hold import PilotHoldMode
+
+
+class Loiter(PilotHoldMode):
+    name = "LOITER"
+
+    def run(self, ctx: ModeContext, dt: float):
+        est = ctx.est
+        x, y, z, r = ctx.sticks_now()
+        p = ctx.params
+        climb, idle = self.lift_or_idle(ctx, z, r, dt)
+        if idle is not None:
+            return idle
+        speed = p["LOIT_SPEED_MS"]
+        fwd, left, _ = paper_rates_from_frd(x * speed, y * speed, 0.0)   # FRD -> body FLU
+        c, s = math.cos(est.psi_rad), math.sin(est.psi_rad)
+        vel = (fwd * c - left * s, fwd * s + left * c)
+        t = ctx.traj
+        t.step_xy(dt, speed, p["LOIT_ACC_MAX_M"], vel_cmd=vel)
+        t.step_z(dt, p["PILOT_SPD_UP"], p["PILOT_SPD_DN"], p["PILOT_ACC_Z"], vel_cmd=climb)
+        t.leash((est.x_m, est.y_m, est.z_m), LEASH_XY_M, LEASH_Z_M)
+        return pos_setpoint(ctx)
+
+
+class PosHold(Loiter):
+    name = "POSHOLD"

@@ -1,0 +1,30 @@
+"""The flight modes of a profile: one object per mode name, made once per vehicle.
+
+The firmware's own names (commander/api.py MODES) are ArduCopter's; the px4 profile flies the
+same classes under PX4's rules where they differ (GUIDED is PX4's Offboard: it needs a
+setpoint stream and a take-off ends in Hold).  How each mode is written on the wire (custom
+mode numbers, PX4 main/sub modes, standard modes) is the MAVLink layer's business
+(mavlink/identity.py), not the registry's.
+"""
+from __future__ import annotations
+
+from firmware_sim.modes.alt_hold import AltHold
+from firmware_sim.modes.auto import Auto
+from firmware_sim.modes.base import Mode
+from firmware_sim.modes.brake import Brake
+from firmware_sim.modes.guided import Guided
+from firmware_sim.modes.land import Land
+from firmware_sim.modes.loiter import Loiter, PosHold
+from firmware_sim.modes.rtl import Rtl
+from firmware_sim.modes.stabilize import Stabilize
+
+PROFILES = ("ardupilot", "px4")
+
+
+def mode_registry(profile: str = "ardupilot") -> dict[str, Mode]:
+    """name -> mode object for one vehicle of `profile`."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r}")
+    modes = (Stabilize(), AltHold(), Loiter(), PosHold(), Guided(offboard=(profile == "px4")),
+             Auto(), Rtl(), Land(), Brake())
+    return {m.name: m for m in modes}
