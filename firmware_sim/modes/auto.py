@@ -92,6 +92,7 @@ class Auto(Mode):
         self.target = (0.0, 0.0, 0.0)
         self.implicit = False              # a take-off the mission did not ask for
         self.phase = "approach"            # NAV_LAND: approach -> descend
+        self.started = 0                   # NAV items started so far (a count for reports)
 
     # --- the mission's progress -----------------------------------------------------------
     def reset(self, ctx: ModeContext) -> None:
@@ -216,6 +217,7 @@ class Auto(Mode):
             z = ctx.home_pos[2] + alt
         self.kind = "takeoff"
         self.implicit = it is None
+        self.started += not self.implicit
         self.item = it
         self.reached = False
         self.target = (est.x_m, est.y_m, max(z, est.z_m))
@@ -234,6 +236,7 @@ class Auto(Mode):
         self.hold_until = None
         if c in NAV_KINDS:                   # a DO item keeps a passed waypoint's path
             carry = self.path.take_carry()
+            self.started += c != M.MAV_CMD_NAV_TAKEOFF      # _begin_takeoff counts those
         if c == M.MAV_CMD_NAV_TAKEOFF:
             self._begin_takeoff(ctx, est, it)
             self.target = (est.x_m, est.y_m, max(self.target[2], est.z_m))

@@ -1,6 +1,5 @@
-"""LOITER (PX4: Position) and POSHOLD: the whole cascade; the sticks move the position
-setpoint as a body-relative velocity (LOIT_SPEED_MS, LOIT_ACC_MAX_M).  POSHOLD is LOITER
-here (ArduCopter's POSHOLD differs only in stick feel)."""
+"""LOITER (PX4: Position): the whole cascade; the sticks move the position setpoint as a
+body-relative velocity (LOIT_SPEED_MS, LOIT_ACC_MAX_M)."""
 from __future__ import annotations
 
 import math
@@ -30,7 +29,3 @@ class Loiter(PilotHoldMode):
         t.step_z(dt, p["PILOT_SPD_UP"], p["PILOT_SPD_DN"], p["PILOT_ACC_Z"], vel_cmd=climb)
         t.leash((est.x_m, est.y_m, est.z_m), LEASH_XY_M, LEASH_Z_M)
         return pos_setpoint(ctx)
-
-
-class PosHold(Loiter):
-    name = "POSHOLD"

@@ -4,7 +4,17 @@ The firmware's own names (commander/api.py MODES) are ArduCopter's; the px4 prof
 same classes under PX4's rules where they differ (GUIDED is PX4's Offboard: it needs a
 setpoint stream and a take-off ends in Hold).  How each mode is written on the wire (custom
 mode numbers, PX4 main/sub modes, standard modes) is the MAVLink layer's business
-(mavlink/identity.py), not the registry's.
+(mavlink/identity.py), not the registry's.  The PX4 modes map onto the classes so:
+
+    PX4 (QGC's name)       class (file)                  firmware name
+    Stabilized, Manual     Stabilize (stabilize.py)      STABILIZE
+    Altitude               AltHold (alt_hold.py)         ALT_HOLD
+    Position               Loiter (loiter.py)            LOITER (POSHOLD shows as Position)
+    Hold                   Brake (brake.py)              BRAKE
+    Offboard, Takeoff      Guided (guided.py)            GUIDED (a take-off, a goto: Hold)
+    Mission                Auto (auto.py)                AUTO
+    Return                 Rtl (rtl.py)                  RTL
+    Land                   Land (land.py)                LAND
 """
 from __future__ import annotations
 
@@ -14,7 +24,8 @@ from firmware_sim.modes.base import Mode
 from firmware_sim.modes.brake import Brake
 from firmware_sim.modes.guided import Guided
 from firmware_sim.modes.land import Land
-from firmware_sim.modes.loiter import Loiter, PosHold
+from firmware_sim.modes.loiter import Loiter
+from firmware_sim.modes.poshold import PosHold
 from firmware_sim.modes.rtl import Rtl
 from firmware_sim.modes.stabilize import Stabilize
 

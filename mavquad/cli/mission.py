@@ -25,7 +25,7 @@ def check(path, profile, speed_m_s, home_text):
     """Validate a mission file and print its items, path length and estimated flight time.
     Exit 0 if the vehicle would accept it, 1 with one line per refused item otherwise."""
     from mavquad.io.mission_file import MissionFileError
-    from mavquad.io.mission_report import estimate, item_row, read_items, refusals
+    from mavquad.experiments.mission_report import estimate, item_row, read_items, refusals
     try:
         items = read_items(path)
     except MissionFileError as e:

@@ -1,0 +1,178 @@
+"""What a mission file would fly, for `mavquad mission check FILE`: the items as the vehicle
+would take them (read like mission_file.py reads them, checked with mission.check_item, the
+upload rule), the seq-0 home rule per profile (MissionStore.first_seq), and an estimate of
+the path length and the flight time with the commander's parameter defaults.
+
+The estimate is the firmware's own AUTO mode (firmware_sim/modes/auto.py, through the
+Commander: implicit take-off, speed caps, pass-through corners, holds, DO_JUMP repeats,
+DO_SET_HOME, LAND's two-rate descent, RTL's climb-return-land) flown on a kinematic vehicle
+(mavquad/sim/kinematic.py) that is where its setpoint is: no cascade lag, so the flown time
+is a little longer.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from pymavlink.dialects.v20 import all as mavlink
+
+from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
+from firmware_sim.commander.param_defs import COMMANDER_PARAMS
+from firmware_sim.modes.auto import GOTO, WAIT
+from firmware_sim.nav.mission import GLOBAL_FRAMES, MISSION, Item, check_item, item_from_message
+from firmware_sim.params import ParamStore
+
+from mavquad.io.mission_file import MissionFileError, _plan_items
+from mavquad.sim.kinematic import KinematicVehicle
+
+M = mavlink
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)     # Session's default home
+MAX_TIME_S = 6 * 3600.0                         # a longer flight is reported as unbounded
+REL = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
+
+
+def read_items(path: str) -> list[Item]:
+    """Every item of a QGC WPL 110 or .plan file, unchecked; MissionFileError if unreadable."""
+    try:
+        if str(path).endswith(".plan"):
+            return _plan_items(path)
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+        if not first.startswith("QGC WPL 110"):
+            raise MissionFileError(f"{path}: neither QGC WPL 110 nor a .plan file")
+        from pymavlink import mavwp
+        wp = mavwp.MAVWPLoader()
+        wp.load(str(path))
+        return [item_from_message(wp.wp(i)) for i in range(wp.count())]
+    except MissionFileError:
+        raise
+    except OSError as e:
+        raise MissionFileError(f"{path}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise MissionFileError(f"{path}: not a text file") from None
+    except Exception as e:         # mavwp.MAVWPError, json, bad numbers: one line, no traceback
+        raise MissionFileError(f"{path}: {e}") from None
+
+
+def refusals(items: list[Item]) -> dict[int, str]:
+    """seq -> the upload's reason for each item the vehicle would refuse (empty: all accepted)."""
+    out = {}
+    for seq, it in enumerate(items):
+        _, reason = check_item(it, MISSION, seq, len(items))
+        if reason:
+            out[seq] = reason
+    return out
+
+
+def defaults() -> dict[str, float]:
+    return {d.name: d.default for d in COMMANDER_PARAMS}
+
+
+@dataclass
+class MissionEstimate:
+    first_seq: int
+    home: tuple[float, float, float]
+    horizontal_m: float = 0.0
+    total_m: float = 0.0
+    time_s: float = 0.0
+    hold_s: float = 0.0
+    flown: list[int] = field(default_factory=list)
+    unbounded: str | None = None      # why the time has no end (LOITER_UNLIM, DO_JUMP for ever)
+    ends: str = "holds its last point"
+
+
+def planned_home(items: list[Item]) -> tuple[float, float, float]:
+    """Where the file means the vehicle to start: its home item (item 0, NAV_WAYPOINT in frame
+    GLOBAL, AMSL), else the first item with a position (at ground level), else Session's
+    default home.  The vehicle itself starts where it boots (`mavquad run --home`)."""
+    if items and items[0].command == M.MAV_CMD_NAV_WAYPOINT and items[0].frame == M.MAV_FRAME_GLOBAL:
+        return (items[0].x, items[0].y, items[0].z)
+    for it in items:
+        if (it.frame in GLOBAL_FRAMES and math.isfinite(it.x) and math.isfinite(it.y)
+                and not (it.x == 0.0 and it.y == 0.0)):
+            alt = DEFAULT_HOME[2] if it.frame in REL or not math.isfinite(it.z) else it.z
+            return (it.x, it.y, alt)
+    return DEFAULT_HOME
+
+
+def _hold_s(it: Item) -> float:
+    """The time an item holds when flown [s]: a waypoint's or loiter's param1, a delay."""
+    if it.command in GOTO + WAIT and math.isfinite(it.p1) and it.p1 > 0.0:
+        return it.p1
+    return 0.0
+
+
+def estimate(items: list[Item], profile: str = "ardupilot", home=None,
+             params: dict[str, float] | None = None) -> MissionEstimate:
+    """Fly the mission with the vehicle's AUTO mode on a kinematic vehicle, from landed and
+    armed at `home` (default: planned_home) until it ends, loiters or repeats for ever."""
+    home = planned_home(items) if home is None else home
+    store = ParamStore(COMMANDER_TABLES)
+    for name, value in (params or {}).items():
+        store.set(name, value)
+    vehicle = KinematicVehicle()
+    c = Commander(store, *home, firmware=vehicle, guided_is_offboard=(profile == "px4"))
+    c.mission.home_at_0 = profile == "ardupilot"
+    c.mission.replace(MISSION, items)
+    c.mission_loaded()
+    est = MissionEstimate(c.mission.first_seq(), tuple(home))
+    step_us = int(round(1e6 / store["POS_RATE_HZ"])) if "POS_RATE_HZ" in store else 20_000
+    t_us = 0
+    c.update(vehicle.sample(t_us), t_us)
+    c.arm(force=True)
+    reason = c.mission_start()
+    if reason:
+        est.ends = f"is not flown: {reason}"
+        return est
+    mission, auto = c.mission, c.modes["AUTO"]
+    seen = auto.started
+    for _ in range(int(MAX_TIME_S * 1e6 / step_us)):
+        t_us += step_us
+        before = list(vehicle.pos)
+        vehicle.follow(c.update(vehicle.sample(t_us), t_us))
+        c.pop_messages()
+        h = math.hypot(vehicle.pos[0] - before[0], vehicle.pos[1] - before[1])
+        est.horizontal_m += h
+        est.total_m += math.hypot(h, vehicle.pos[2] - before[2])
+        est.time_s = t_us / 1e6
+        if auto.started != seen:                     # a NAV item began this step
+            seen = auto.started
+            est.flown.append(mission.current)
+            est.hold_s += _hold_s(mission.mission[mission.current])
+        it = mission.mission[mission.current] if mission.current < len(mission.mission) else None
+        forever = [seq for seq in auto.jumps if mission.mission[seq].p2 < 0]
+        if forever:
+            est.unbounded = f"item {forever[0]} jumps for ever"
+            est.ends = "repeats for ever"
+            break
+        if it is not None and it.command == M.MAV_CMD_NAV_LOITER_UNLIM and auto.reached:
+            est.unbounded = f"item {mission.current} loiters for ever"
+            est.ends = "loiters for ever"
+            break
+        if c.mode != "AUTO":
+            est.ends = f"stops in {c.mode}"
+            break
+        if mission.state == M.MISSION_STATE_COMPLETE:
+            if not c.flying:
+                last = it.command if it is not None else None
+                est.ends = ("returns to launch and lands" if last == M.MAV_CMD_NAV_RETURN_TO_LAUNCH
+                            else "lands")
+            break
+    else:
+        est.unbounded = f"still flying after {MAX_TIME_S / 3600:g} h"
+    return est
+
+
+def item_row(seq: int, it: Item) -> tuple[str, str, str]:
+    """(command name, frame name, position text) for the table."""
+    cmd = M.enums["MAV_CMD"].get(it.command)
+    name = cmd.name.replace("MAV_CMD_", "") if cmd is not None else str(it.command)
+    fr = M.enums["MAV_FRAME"].get(it.frame)
+    frame = fr.name.replace("MAV_FRAME_", "") if fr is not None else str(it.frame)
+    if it.frame == M.MAV_FRAME_LOCAL_NED:
+        where = f"N {it.x:.2f} E {it.y:.2f} D {it.z:.2f} m"
+    elif it.x == 0.0 and it.y == 0.0 or not (math.isfinite(it.x) and math.isfinite(it.y)):
+        where = f"here {it.z:.1f} m" if math.isfinite(it.z) else "here"
+    else:
+        where = f"{it.x:.7f} {it.y:.7f} {it.z:.1f} m"
+    return name, frame, where
