@@ -16,7 +16,7 @@ parameters; positions of items are converted once, by mission.item_position_pape
   altitudes are ignored: the item fences are 2-D.
 - Distances are signed: > 0 outside the fence (breached by that much), < 0 inside.  A
   type is breached at distance >= 0 (AC_Fence's >=); the caller clears it only once
-  the vehicle is FENCE_MARGIN back inside (fence_mode.py).
+  the vehicle is FENCE_MARGIN back inside (commander/fence_monitor.py).
 
 Pure geometry: nothing here keeps time or state beyond the fence's shape.
 """

@@ -3,7 +3,7 @@
 Items are kept as MAVLink gives them (MAV_CMD, MAV_FRAME, params 1-4, x/y/z) with x/y in
 degrees for the global frames (MISSION_ITEM_INT's 1e-7 integers converted once, here), so
 a download gives back what was uploaded.  The store knows nothing of flight: AUTO
-(auto_mode.py) reads it.  Unsupported items are refused at upload (`check_item`), never
+(modes/auto.py) reads it.  Unsupported items are refused at upload (`check_item`), never
 skipped in flight.
 
 Seq 0 (docs/MISSIONS.md): with `home_at_0` (the ardupilot profile) an item 0 that is a
