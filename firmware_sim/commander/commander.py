@@ -19,12 +19,12 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim import frames
 from firmware_sim.commander.api import MODES, VehicleStatus
 from firmware_sim.commander.arbiter import PILOT, ModeArbiter
 from firmware_sim.commander.arming import prearm_reason
 from firmware_sim.commander.failsafes import FAILSAFE_PARAMS, Failsafes
 from firmware_sim.commander.fence_monitor import FenceMonitor
+from firmware_sim.commander.home import Home
 from firmware_sim.commander.land_detector import LandDetector
 from firmware_sim.commander.param_defs import COMMANDER_PARAMS
 from firmware_sim.commander.status import AccelEstimate, BatteryEstimate, vehicle_status
@@ -78,6 +78,7 @@ class Commander:
         self._auto = self.modes["AUTO"]
         self.failsafes = Failsafes(self.ctx, self.arbiter, self._guided, self._disarm)
         self.fence_monitor = FenceMonitor(self.ctx, self.arbiter)
+        self._home = Home(self.ctx)
         self._wire_context()
         self._configure_land_detector()
         params.subscribe(lambda name, _v: name.startswith("LAND_DET") and self._configure_land_detector())
@@ -109,13 +110,11 @@ class Commander:
         self.arbiter.reset(self.initial_mode)
         ctx.armed = False
         ctx.flight = FlightState()
-        ctx.home = self.origin
-        ctx.home_pos = (0.0, 0.0, 0.0)
+        self._home.reset()
         ctx.t_us = 0
         ctx.sample = None
         ctx.sticks.last = None
         ctx.speed_h = ctx.speed_v = None
-        self.home_locked = False
         self._last_t_us: int | None = None
         self._idle_since_us = None
         self._arm_us = 0
@@ -258,8 +257,8 @@ class Commander:
         self._idle_since_us = None
         ctx.speed_h = ctx.speed_v = None
         self.failsafes.armed()
-        if not self.home_locked:
-            self._set_home_here()
+        if not self._home.locked:
+            self._home.set_here()
         ctx.flight.flying = False
         ctx.flight.takeoff_z = None
         ctx.cascade.reset_cascade()
@@ -381,34 +380,12 @@ class Commander:
         self.failsafes.gcs_heartbeat()
 
     # --- home, reboot -----------------------------------------------------------------
-    def _set_home_here(self) -> None:
-        ctx = self.ctx
-        e = ctx.est
-        n, east, d = frames.ned_from_paper(e.x_m, e.y_m, e.z_m)
-        ctx.home = frames.global_from_ned(n, east, d, *self.origin)
-        ctx.home_pos = (e.x_m, e.y_m, e.z_m)
-
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> str | None:
-        if not all(math.isfinite(v) for v in (lat_deg, lon_deg, alt_m)):
-            return "home not finite"
-        if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0):
-            return "home latitude/longitude out of range"
-        ned = frames.ned_from_global(lat_deg, lon_deg, alt_m, *self.origin)
-        pos = frames.paper_from_ned(*ned)
-        if math.hypot(pos[0], pos[1]) > self.params["HOME_MAX_DIST"] or abs(pos[2]) > 10000.0:
-            return "home too far from the local origin"
-        self.ctx.home = (float(lat_deg), float(lon_deg), float(alt_m))
-        self.ctx.home_pos = pos
-        self.home_locked = True
-        return None
+        return self._home.set(lat_deg, lon_deg, alt_m)
 
     def set_home_current(self) -> str | None:
         """DO_SET_HOME with param1 = 1: here."""
-        if self.ctx.sample is None:
-            return "no position yet"
-        self._set_home_here()
-        self.home_locked = True
-        return None
+        return self._home.set_current()
 
     def reboot(self) -> str | None:
         if self.ctx.armed:

@@ -46,33 +46,20 @@ from firmware_sim.modes.brake import brake_step
 from firmware_sim.modes.context import ModeContext
 from firmware_sim.modes.land import LandDescent
 from firmware_sim.modes.rtl import ReturnPath
-from firmware_sim.nav.mission import REL_FRAMES, item_position_paper
+from firmware_sim.nav import mission_walk
+from firmware_sim.nav.mission import REL_FRAMES
+from firmware_sim.nav.mission_walk import GOTO, MAX_ITEMS_PER_TICK, NAV_KINDS, WAIT
 from firmware_sim.nav.waypoint_path import WaypointPath
 from firmware_sim.types import Estimate
 
 M = mavlink
-MAX_ITEMS_PER_TICK = 16       # DO items executed in one tick (a DO_JUMP loop cannot hang it)
-GOTO = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LOITER_UNLIM)
-WAIT = (M.MAV_CMD_NAV_DELAY, M.MAV_CMD_CONDITION_DELAY)
-NAV_KINDS = GOTO + WAIT + (M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_RETURN_TO_LAUNCH)
 PASS_BOUND_FRAC = 0.5         # a corner's arc within this share of the acceptance radius of
                               # its waypoint: the rest is the vehicle's tracking margin
-SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW)   # do not end a leg
 
 
 def item_position(ctx: ModeContext, it, est: Estimate) -> tuple[float, float, float]:
     """An item's point in the paper frame; lat/lon 0 or NaN: here; altitude NaN: this one."""
-    here = not (math.isfinite(it.x) and math.isfinite(it.y)) or (it.x == 0.0 and it.y == 0.0)
-    if here:                             # its altitude still counts
-        at = (0.0, 0.0) if it.frame == M.MAV_FRAME_LOCAL_NED else ctx.origin[:2]
-        it = it._replace(x=at[0], y=at[1])
-    pos = item_position_paper(it, ctx.origin, ctx.home[2])
-    x, y, z = pos if pos is not None else (est.x_m, est.y_m, math.nan)
-    if here:
-        x, y = est.x_m, est.y_m
-    if not math.isfinite(z):
-        z = est.z_m
-    return (x, y, z)
+    return mission_walk.item_position(it, ctx.origin, ctx.home[2], (est.x_m, est.y_m, est.z_m))
 
 
 class Auto(Mode):
@@ -274,32 +261,11 @@ class Auto(Mode):
             return it.p2
         return ctx.params["WP_RADIUS_M"]
 
-    def _peek(self, ctx: ModeContext):
-        """The NAV item the mission flies after the current one, DO_JUMPs followed as they
-        will be (None: the end, or a DO item that ends the leg)."""
-        st = ctx.mission
-        seq, jumps = st.current + 1, dict(self.jumps)
-        for _ in range(MAX_ITEMS_PER_TICK):
-            if seq >= len(st.mission):
-                return None
-            it = st.mission[seq]
-            if it.command == M.MAV_CMD_DO_JUMP:
-                done = jumps.get(seq, 0)
-                if it.p2 < 0 or done < it.p2:
-                    jumps[seq] = done + 1
-                    seq = int(it.p1)
-                else:
-                    seq += 1
-            elif it.command in SEE_THROUGH:
-                seq += 1
-            else:
-                return it if it.command in NAV_KINDS else None
-        return None
-
     def _plan_path(self, ctx: ModeContext, it, est: Estimate, carry) -> None:
         """The setpoint's way to the current waypoint; a pass-through corner when it has no
         hold and the next NAV item is a waypoint with a position within reach."""
-        nxt, next_xy = self._peek(ctx), None
+        nxt = mission_walk.next_nav_item(ctx.mission.mission, ctx.mission.current, self.jumps)
+        next_xy = None
         hold = it.p1 if math.isfinite(it.p1) else 0.0
         if (it.command == M.MAV_CMD_NAV_WAYPOINT and hold <= 0.0 and nxt is not None
                 and nxt.command == M.MAV_CMD_NAV_WAYPOINT and math.isfinite(nxt.x)

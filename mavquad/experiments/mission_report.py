@@ -18,7 +18,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
 from firmware_sim.commander.param_defs import COMMANDER_PARAMS
-from firmware_sim.modes.auto import GOTO, WAIT
+from firmware_sim.nav.mission_walk import GOTO, WAIT
 from firmware_sim.nav.mission import GLOBAL_FRAMES, MISSION, Item, check_item, item_from_message
 from firmware_sim.params import ParamStore
 
