@@ -158,3 +158,23 @@ def test_malformed_file_is_a_clean_usage_error(tmp_path, text, name):
 def test_missing_file(tmp_path):
     r = run(tmp_path / "nope.waypoints")
     assert r.exit_code == 2 and "does not exist" in r.output
+
+
+def test_plan_file_planned_home_is_where_the_vehicle_starts(tmp_path):
+    """QGC's plannedHomePosition is the take-off point: 30 m south of the first waypoint
+    adds the leg there and back to the path (not 0 m from a guessed home)."""
+    items = [{"type": "SimpleItem", "command": 22, "frame": 3, "autoContinue": True,
+              "params": [0, 0, 0, None, 0, 0, 10]}]
+    items += [{"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True,
+               "params": [0, 0, 0, None, *ll(n, e), 10]} for n, e in SQUARE_NE]
+    items.append({"type": "SimpleItem", "command": 20, "frame": 2, "autoContinue": True,
+                  "params": [0, 0, 0, 0, 0, 0, 0]})
+    south = (*ll(-30.0, 0.0), HOME[2])
+    doc = {"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
+           "mission": {"version": 2, "items": items, "plannedHomePosition": list(south)}}
+    path = tmp_path / "m.plan"
+    path.write_text(json.dumps(doc))
+    r = run(path)
+    assert r.exit_code == 0, r.output
+    assert f"from {south[0]:.7f} {south[1]:.7f}" in r.output
+    assert abs(figure(r.output, r"horizontal ([\d.]+) m") - (4 * SIDE_M + 60.0)) < 2.0

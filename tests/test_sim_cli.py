@@ -66,3 +66,12 @@ def test_wind_through_drag_and_seeded_turbulence(tmp_path):
         assert r.exit_code == 0
         logs.append(path.read_text())
     assert logs[0] == logs[1] != logs[2]
+
+
+def test_log_into_a_missing_directory_is_refused_before_the_flight(tmp_path):
+    from click.testing import CliRunner
+    from mavquad.cli import main
+    r = CliRunner().invoke(main, ["sim", "--to", "1,0,-10", "--duration", "0.5",
+                                  "--log", str(tmp_path / "no" / "such" / "x.csv")])
+    assert r.exit_code == 2 and "no such directory" in r.output and "Traceback" not in r.output
+    assert not (tmp_path / "no").exists()

@@ -73,6 +73,11 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, 
     drag = _floats(drag_text, (3,), "--drag")
     if min(drag) < 0:
         raise click.BadParameter("--drag must be >= 0")
+    if log_path:                          # refused before the flight, not after it
+        import os
+        folder = os.path.dirname(os.path.abspath(log_path))
+        if not os.path.isdir(folder):
+            raise click.BadParameter(f"{folder}: no such directory", param_hint="--log")
     from dataclasses import replace
 
     from firmware_sim import frames

@@ -19,8 +19,8 @@ def mission() -> None:
 @click.option("--speed", "speed_m_s", type=click.FloatRange(min=0.1, max=30.0), default=None,
               help="horizontal speed [m/s] (default: WP_SPD)")
 @click.option("--home", "home_text", default=None, metavar="LAT,LON,ALT",
-              help="where the vehicle starts (as `mavquad run --home`); default: the file's home "
-                   "item, else its first waypoint")
+              help="where the vehicle starts (as `mavquad run --home`); default: a .plan's "
+                   "plannedHomePosition, the file's home item, else its first waypoint")
 def check(path, profile, speed_m_s, home_text):
     """Validate a mission file and print its items, path length and estimated flight time.
     Exit 0 if the vehicle would accept it, 1 with one line per refused item otherwise."""
@@ -37,6 +37,9 @@ def check(path, profile, speed_m_s, home_text):
     if home_text:
         from mavquad.cli import _floats
         home = tuple(_floats(home_text, (3,), "--home"))
+    elif str(path).endswith(".plan"):
+        from mavquad.io.mission_file import plan_home
+        home = plan_home(path)            # QGC's plannedHomePosition, where it plans the take-off
     est = estimate(items, profile, home=home, params=params)
     click.echo(f"{path}: {len(items)} items, profile {profile}")
     click.echo(f"{'seq':>4}  {'command':<22} {'frame':<24} {'position':<34} {'p1':>7} {'p2':>7}  note")

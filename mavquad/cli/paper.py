@@ -21,8 +21,8 @@ def _no_matplotlib(exc) -> click.ClickException:
               help="only the step experiment: skip the readings of the published gains "
                    "(20 s runs), the reading-independent bound and the Monte Carlo")
 def paper(out_dir, duration, quick):
-    """Rerun the paper's step experiment (Fig. 3.7, 3.8; Tables 3.2, 3.3 and tuned, on
-    eq. 36 and eq. 39) and write figures and tables into --out."""
+    """Rerun the paper's step experiment and write its figures and tables into --out
+    (Fig. 3.7, 3.8; Tables 3.2, 3.3 and tuned, on eq. 36 and eq. 39)."""
     from mavquad.experiments.paper_figures import MissingMatplotlib
     from mavquad.experiments.paper_report import reproduce
     try:

@@ -18,7 +18,7 @@ import click
 DEFAULT_LINKS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
 # PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m].
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
-RESERVED_SYSIDS = (0, 245, 255)      # broadcast, QGC, MAVProxy/GCS
+RESERVED_SYSIDS = (0, 245, 255)      # broadcast, MAVSDK, QGC/MAVProxy
 
 
 def _parse_home(text: str) -> tuple[float, float, float]:
@@ -37,7 +37,7 @@ def _parse_home(text: str) -> tuple[float, float, float]:
 
 def _sysid(ctx, param, value: int) -> int:
     if value in RESERVED_SYSIDS:
-        raise click.BadParameter(f"{value} is reserved (0 broadcast, 245 QGC, 255 GCS)")
+        raise click.BadParameter(f"{value} is reserved (0 broadcast, 245 MAVSDK, 255 QGC and MAVProxy)")
     return value
 
 

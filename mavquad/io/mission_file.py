@@ -29,6 +29,25 @@ def _plan_items(path: str) -> list[Item]:
     return items
 
 
+def plan_home(path: str) -> tuple[float, float, float] | None:
+    """A .plan's plannedHomePosition [deg, deg, m AMSL] (where QGC planned the take-off), or
+    None when it has none usable.  MissionFileError when the file cannot be read."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            doc = json.load(f)
+        home = doc.get("mission", {}).get("plannedHomePosition")
+        if not isinstance(home, list) or len(home) != 3:
+            return None
+        lat, lon, alt = (float(v) for v in home)
+    except OSError as e:
+        raise MissionFileError(f"{path}: {e.strerror or e}") from None
+    except (ValueError, TypeError, AttributeError):
+        return None
+    if not (all(math.isfinite(v) for v in (lat, lon, alt)) and -90 <= lat <= 90 and -180 <= lon <= 180):
+        return None
+    return (lat, lon, alt)
+
+
 def load_mission_file(store: MissionStore, path: str) -> int:
     """Replace the store's mission by the file's; the number of items. MissionFileError."""
     try:
