@@ -109,7 +109,7 @@ def test_seq0_rule_per_profile(tmp_path):
     assert bad.exit_code == 2 and "--home" in bad.output
 
 
-def test_plan_file(tmp_path):
+def write_plan(path, planned_home):
     items = [{"type": "SimpleItem", "command": 22, "frame": 3, "autoContinue": True,
               "params": [0, 0, 0, None, 0, 0, 10]}]
     items += [{"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True,
@@ -117,9 +117,13 @@ def test_plan_file(tmp_path):
     items.append({"type": "SimpleItem", "command": 20, "frame": 2, "autoContinue": True,
                   "params": [0, 0, 0, 0, 0, 0, 0]})
     doc = {"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
-           "mission": {"version": 2, "items": items, "plannedHomePosition": list(HOME)}}
-    path = tmp_path / "m.plan"
+           "mission": {"version": 2, "items": items, "plannedHomePosition": list(planned_home)}}
     path.write_text(json.dumps(doc))
+    return path
+
+
+def test_plan_file(tmp_path):
+    path = write_plan(tmp_path / "m.plan", HOME)
     r = run(path)
     assert r.exit_code == 0, r.output
     assert "item 0 is flown" in r.output and "NAV_RETURN_TO_LAUNCH" in r.output
@@ -163,18 +167,8 @@ def test_missing_file(tmp_path):
 def test_plan_file_planned_home_is_where_the_vehicle_starts(tmp_path):
     """QGC's plannedHomePosition is the take-off point: 30 m south of the first waypoint
     adds the leg there and back to the path (not 0 m from a guessed home)."""
-    items = [{"type": "SimpleItem", "command": 22, "frame": 3, "autoContinue": True,
-              "params": [0, 0, 0, None, 0, 0, 10]}]
-    items += [{"type": "SimpleItem", "command": 16, "frame": 3, "autoContinue": True,
-               "params": [0, 0, 0, None, *ll(n, e), 10]} for n, e in SQUARE_NE]
-    items.append({"type": "SimpleItem", "command": 20, "frame": 2, "autoContinue": True,
-                  "params": [0, 0, 0, 0, 0, 0, 0]})
     south = (*ll(-30.0, 0.0), HOME[2])
-    doc = {"fileType": "Plan", "version": 1, "groundStation": "QGroundControl",
-           "mission": {"version": 2, "items": items, "plannedHomePosition": list(south)}}
-    path = tmp_path / "m.plan"
-    path.write_text(json.dumps(doc))
-    r = run(path)
+    r = run(write_plan(tmp_path / "m.plan", south))
     assert r.exit_code == 0, r.output
     assert f"from {south[0]:.7f} {south[1]:.7f}" in r.output
     assert abs(figure(r.output, r"horizontal ([\d.]+) m") - (4 * SIDE_M + 60.0)) < 2.0

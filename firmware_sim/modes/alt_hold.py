@@ -19,14 +19,8 @@ class AltHold(PilotHoldMode):
         # the held x/y integrators would tilt the sticks' zero
         ctx.cascade.reset_horizontal_integrators()
 
-    def run(self, ctx: ModeContext, dt: float):
-        est = ctx.est
-        x, y, z, r = ctx.sticks_now()
-        p = ctx.params
-        climb, idle = self.lift_or_idle(ctx, z, r, dt)
-        if idle is not None:
-            return idle
-        t = ctx.traj
+    def fly(self, ctx: ModeContext, dt: float, x: float, y: float, climb: float):
+        est, p, t = ctx.est, ctx.params, ctx.traj
         t.step_z(dt, p["PILOT_SPD_UP"], p["PILOT_SPD_DN"], p["PILOT_ACC_Z"], vel_cmd=climb)
         t.leash((est.x_m, est.y_m, est.z_m), math.inf, LEASH_Z_M)
         phi, theta = stick_angles(ctx, x, y)

@@ -13,13 +13,8 @@ from firmware_sim.modes.pilot_hold import PilotHoldMode
 class Loiter(PilotHoldMode):
     name = "LOITER"
 
-    def run(self, ctx: ModeContext, dt: float):
-        est = ctx.est
-        x, y, z, r = ctx.sticks_now()
-        p = ctx.params
-        climb, idle = self.lift_or_idle(ctx, z, r, dt)
-        if idle is not None:
-            return idle
+    def fly(self, ctx: ModeContext, dt: float, x: float, y: float, climb: float):
+        est, p = ctx.est, ctx.params
         speed = p["LOIT_SPEED_MS"]
         fwd, left, _ = paper_rates_from_frd(x * speed, y * speed, 0.0)   # FRD -> body FLU
         c, s = math.cos(est.psi_rad), math.sin(est.psi_rad)

@@ -10,6 +10,17 @@ from firmware_sim.modes.pilot import pilot_climb, pilot_yaw
 class PilotHoldMode(Mode):
     pilot_climb = True
 
+    def run(self, ctx: ModeContext, dt: float):
+        x, y, z, r = ctx.sticks_now()
+        climb, idle = self.lift_or_idle(ctx, z, r, dt)
+        if idle is not None:
+            return idle
+        return self.fly(ctx, dt, x, y, climb)
+
+    def fly(self, ctx: ModeContext, dt: float, x: float, y: float, climb_m_s: float):
+        """Airborne: the roll/pitch sticks x, y and the climb rate from the throttle."""
+        raise NotImplementedError
+
     def lift_or_idle(self, ctx: ModeContext, z: float, r: float, dt: float):
         """(climb rate from the throttle stick, None), or (climb, ground-idle setpoint)
         while landed and not climbing or just touched down; taking off when the stick
