@@ -4,7 +4,7 @@ vehicle did (the sequence of armed/mode states its HEARTBEATs showed, the STATUS
 where it ended) and that the 1x run and the FAST run agree on the outcome.
 
 The two speeds of a scenario fly concurrently, in two processes.  Every wait and every
-stream is paced in vehicle time (tests/failsafe_harness.py), so the same scenario means the
+stream is paced in vehicle time (support/failsafe_harness.py), so the same scenario means the
 same thing at both speeds; the only difference left is when the client's messages land in
 vehicle time (a wall-clock delay of a few ms is ten times longer in vehicle time at 10x),
 which is what the position tolerances below allow for.
@@ -16,7 +16,7 @@ import re
 
 import pytest
 
-from failsafe_harness import ScenarioFailed, Vehicle, format_sequence, mavlink, run_at_speeds
+from support.failsafe_harness import ScenarioFailed, Vehicle, format_sequence, mavlink, run_at_speeds
 
 FAST = 10.0
 SPEEDS = (1.0, FAST)

@@ -215,7 +215,7 @@ def test_battery_critical_lands_and_stays_latched():
 def test_only_ground_station_heartbeats_feed_the_link_check():
     from pymavlink.dialects.v20 import all as mavlink
 
-    from test_mavlink_fakes import Client, Rig
+    from support.mavlink_fakes import Client, Rig
 
     rig = Rig()
     seen = []

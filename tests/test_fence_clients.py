@@ -34,7 +34,7 @@ from pymavlink import mavutil
 
 from firmware_sim.mavlink.identity import px4_custom_mode, PX4_ENCODING
 from mavquad.host.run_process import RunProcess, free_udp_port
-from mavsdk_session import PREAMBLE
+from support.mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
@@ -153,7 +153,7 @@ class Observer:
         self._t.join(2)
 
 
-from mavproxy_driver import MavProxy  # noqa: E402  (tests/mavproxy_driver.py)
+from support.mavproxy_driver import MavProxy  # noqa: E402
 
 
 @pytest.fixture(scope="module")

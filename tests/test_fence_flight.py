@@ -16,7 +16,7 @@ from firmware_sim import frames
 from firmware_sim.nav.mission import FENCE, Item
 from test_commander_flight import PHYSICS_HZ, Flight, HOME
 from test_mavlink_commander import Stack
-from test_mavlink_fakes import of_type
+from support.mavlink_fakes import of_type
 
 M = mavlink
 GEOFENCE = M.MAV_SYS_STATUS_GEOFENCE

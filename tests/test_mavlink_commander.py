@@ -8,7 +8,7 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from mavquad.host.session import Session
-from test_mavlink_fakes import Client, acks, of_type
+from support.mavlink_fakes import Client, acks, of_type
 
 NAN = math.nan
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
-from test_mavlink_fakes import HOME, Client, Rig, acks, of_type
+from support.mavlink_fakes import HOME, Client, Rig, acks, of_type
 
 NAN = math.nan
 ACCEPTED, DENIED = mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_DENIED

@@ -7,7 +7,7 @@ from pymavlink.dialects.v20 import all as mavlink
 from firmware_sim.commander.api import MODES
 from firmware_sim.mavlink.identity import (ARDUCOPTER_MODE_NUMBERS, PX4_ENCODING, Identity,
                                            px4_custom_mode)
-from test_mavlink_fakes import Client, Rig, acks, of_type
+from support.mavlink_fakes import Client, Rig, acks, of_type
 
 AP_NUMBERS = {"STABILIZE": 0, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "LOITER": 5, "RTL": 6,
               "LAND": 9, "POSHOLD": 16, "BRAKE": 17}

@@ -6,7 +6,7 @@ import random
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from test_mavlink_fakes import Client, Rig, of_type
+from support.mavlink_fakes import Client, Rig, of_type
 
 
 def test_ping_answered_to_sender():
@@ -127,7 +127,7 @@ def test_random_messages_never_break_the_endpoint():
 def test_guided_waypoint_item_like_ardupilot():
     """MAVProxy's `guided LAT LON ALT`: MISSION_ITEM_INT with current = 2."""
     from firmware_sim import frames
-    from test_mavlink_fakes import HOME
+    from support.mavlink_fakes import HOME
     rig = Rig()
     lat, lon, _ = frames.global_from_ned(20.0, -10.0, 0.0, *HOME)
     rig.send(rig.gcs.mav.mission_item_int_encode(

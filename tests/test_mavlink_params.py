@@ -8,7 +8,7 @@ import pytest
 from pymavlink import mavftp_op
 from pymavlink.dialects.v20 import all as mavlink
 
-from test_mavlink_fakes import Client, Rig, of_type
+from support.mavlink_fakes import Client, Rig, of_type
 
 REAL32, INT32 = mavlink.MAV_PARAM_TYPE_REAL32, mavlink.MAV_PARAM_TYPE_INT32
 

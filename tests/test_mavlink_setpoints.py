@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
 from firmware_sim.mavlink.setpoints import ACC_BITS, POS_BITS, VEL_BITS, YAW_BIT, YAW_RATE_BIT
-from test_mavlink_fakes import HOME, Rig, of_type
+from support.mavlink_fakes import HOME, Rig, of_type
 
 NAN = math.nan
 M = mavlink

@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
 from firmware_sim.mavlink.streams import STREAMS
-from test_mavlink_fakes import HOME, Rig, acks, of_type, types
+from support.mavlink_fakes import HOME, Rig, acks, of_type, types
 
 REQUIRED_DEFAULT = {  # MAVLINK.md "Default streams", in Hz (lower bound)
     "HEARTBEAT": 1, "SYS_STATUS": 1, "GLOBAL_POSITION_INT": 5, "LOCAL_POSITION_NED": 5,

@@ -9,7 +9,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
 from test_mavlink_commander import Stack as _Stack
-from test_mavlink_fakes import of_type
+from support.mavlink_fakes import of_type
 from test_mission_protocol import upload
 
 M = mavlink

@@ -7,7 +7,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from test_mavlink_fakes import Rig, of_type
+from support.mavlink_fakes import Rig, of_type
 
 M = mavlink
 NAN = math.nan
@@ -158,7 +158,7 @@ def test_no_space_unknown_type_and_another_client():
     assert of_type(rig.poll(), "MISSION_ACK")[0].type == M.MAV_MISSION_UNSUPPORTED
     rig.send(rig.gcs.mav.mission_count_encode(1, 1, 2, 0))
     rig.poll()
-    from test_mavlink_fakes import Client
+    from support.mavlink_fakes import Client
     other = Client(sysid=200, compid=1, peer="other")
     rig.send(other.mav.mission_count_encode(1, 1, 1, 0), client=other)
     assert of_type(rig.poll(other), "MISSION_ACK")[0].type == M.MAV_MISSION_DENIED

@@ -15,7 +15,7 @@ pytestmark = pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
                                 reason="MAVProxy is not installed")
 mavlink = mavutil.mavlink
 
-from mavproxy_driver import MavProxy  # noqa: E402
+from support.mavproxy_driver import MavProxy  # noqa: E402
 
 
 

@@ -18,7 +18,7 @@ import pytest
 from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess, free_udp_port
-from mavsdk_session import PREAMBLE
+from support.mavsdk_session import PREAMBLE
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
