@@ -26,7 +26,6 @@ import json
 import math
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -35,6 +34,7 @@ from pymavlink import mavutil
 from firmware_sim.mavlink.identity import px4_custom_mode, PX4_ENCODING
 from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
+from support.observer import Observer as BaseObserver
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
@@ -111,46 +111,33 @@ sdk.destroy()
 '''
 
 
-class Observer:
-    """pymavlink on the vehicle's second link: modes, FENCE_STATUS, STATUSTEXT, position."""
+class Observer(BaseObserver):
+    """pymavlink on the vehicle's second link: modes, FENCE_STATUS, STATUSTEXT, position.
+    stop() ends the reading thread; the connection stays open for a direct exchange."""
 
     def __init__(self, port: int):
-        self.c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=200,
-                                            source_component=190, dialect="all")
-        self.c.target_system, self.c.target_component = 1, 1
         self.modes: list[tuple[bool, int]] = []
         self.fence_status: list = []
         self.texts: list[str] = []
         self.max_north_m = -1e9
-        self._stop = False
-        self._t = threading.Thread(target=self._run, daemon=True)
-        self._t.start()
+        # heartbeats often: 1 s of wall time is 5 s here
+        super().__init__(port, heartbeat_period_s=0.2, recv_timeout_s=0.1, vehicle_component=1,
+                         start=False)
+        self.c.target_system, self.c.target_component = 1, 1
+        self.start()
 
-    def _run(self):
-        next_hb = 0.0
-        while not self._stop:
-            if time.monotonic() >= next_hb:        # often: 1 s of wall time is 5 s here
-                self.c.mav.heartbeat_send(6, 8, 0, 0, 0)
-                next_hb = time.monotonic() + 0.2
-            m = self.c.recv_match(blocking=True, timeout=0.1)
-            if m is None or m.get_srcSystem() != 1 or m.get_srcComponent() != 1:
-                continue
-            t = m.get_type()
-            if t == "HEARTBEAT":
-                ev = (bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED), m.custom_mode)
-                if not self.modes or self.modes[-1] != ev:
-                    self.modes.append(ev)
-            elif t == "FENCE_STATUS":
-                self.fence_status.append(m)
-            elif t == "STATUSTEXT":
-                self.texts.append(m.text)
-            elif t == "LOCAL_POSITION_NED":
-                self.max_north_m = max(self.max_north_m, m.x)
-
-    def stop(self):
-        """Stop the reading thread (the connection stays open for a direct exchange)."""
-        self._stop = True
-        self._t.join(2)
+    def on_message(self, m):
+        t = m.get_type()
+        if t == "HEARTBEAT":
+            ev = (bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED), m.custom_mode)
+            if not self.modes or self.modes[-1] != ev:
+                self.modes.append(ev)
+        elif t == "FENCE_STATUS":
+            self.fence_status.append(m)
+        elif t == "STATUSTEXT":
+            self.texts.append(m.text)
+        elif t == "LOCAL_POSITION_NED":
+            self.max_north_m = max(self.max_north_m, m.x)
 
 
 from support.mavproxy_driver import MavProxy  # noqa: E402

@@ -9,7 +9,6 @@ import json
 import math
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -17,6 +16,7 @@ from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
+from support.observer import Observer as BaseObserver
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
@@ -54,37 +54,20 @@ sdk.destroy()
 '''
 
 
-class Observer:
+class Observer(BaseObserver):
     def __init__(self, port: int):
-        self.c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=200,
-                                            source_component=190, dialect="all")
         self.reached: list[tuple[int, float, float, float]] = []
         self.pos = None
         self.max_alt_m = 0.0
-        self._stop = False
-        self._t = threading.Thread(target=self._run, daemon=True)
-        self._t.start()
+        super().__init__(port)
 
-    def _run(self):
-        next_hb = 0.0
-        while not self._stop:
-            if time.monotonic() >= next_hb:
-                self.c.mav.heartbeat_send(6, 8, 0, 0, 0)
-                next_hb = time.monotonic() + 1.0
-            m = self.c.recv_match(blocking=True, timeout=0.2)
-            if m is None or m.get_srcSystem() != 1:
-                continue
-            t = m.get_type()
-            if t == "LOCAL_POSITION_NED":
-                self.pos = (m.x, m.y, m.z)
-                self.max_alt_m = max(self.max_alt_m, -m.z)
-            elif t == "MISSION_ITEM_REACHED" and self.pos is not None:
-                self.reached.append((m.seq,) + self.pos)
-
-    def close(self):
-        self._stop = True
-        self._t.join(2)
-        self.c.close()
+    def on_message(self, m):
+        t = m.get_type()
+        if t == "LOCAL_POSITION_NED":
+            self.pos = (m.x, m.y, m.z)
+            self.max_alt_m = max(self.max_alt_m, -m.z)
+        elif t == "MISSION_ITEM_REACHED" and self.pos is not None:
+            self.reached.append((m.seq,) + self.pos)
 
 
 @pytest.mark.parametrize("profile", ["px4", "ardupilot"])

@@ -12,7 +12,7 @@ from pymavlink import mavutil, mavwp
 
 from mavquad.host.run_process import RunProcess
 from test_mission_files import HOME, home_first_rows, wpl_text
-from test_run_pymavlink import command, connect_udp, recv, wait_vehicle_heartbeat
+from support.pymavlink_client import command, connect_udp, recv, wait_vehicle_heartbeat
 
 mavlink = mavutil.mavlink
 CORNERS = [(15.0, 0.0), (15.0, 15.0), (0.0, 15.0)]

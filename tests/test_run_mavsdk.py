@@ -11,7 +11,6 @@ import importlib.util
 import json
 import subprocess
 import sys
-import threading
 import time
 
 import pytest
@@ -19,6 +18,7 @@ from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
+from support.observer import Observer as BaseObserver
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                 reason="mavsdk is not installed")
@@ -49,44 +49,27 @@ sdk.destroy()
 '''
 
 
-class Observer:
+class Observer(BaseObserver):
     """A pymavlink client on another link that records the vehicle's telemetry."""
 
     def __init__(self, port: int):
-        self.c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=200,
-                                            source_component=190, dialect="all")
         self.modes: set[int] = set()
         self.max_alt_m = 0.0
         self.max_north_m = -1e9
         self.armed_seen = False
         self.last_hb = None
-        self._stop = False
-        self._t = threading.Thread(target=self._run, daemon=True)
-        self._t.start()
+        super().__init__(port)
 
-    def _run(self):
-        next_hb = 0.0
-        while not self._stop:
-            if time.monotonic() >= next_hb:
-                self.c.mav.heartbeat_send(6, 8, 0, 0, 0)
-                next_hb = time.monotonic() + 1.0
-            m = self.c.recv_match(blocking=True, timeout=0.2)
-            if m is None or m.get_srcSystem() != 1:
-                continue
-            t = m.get_type()
-            if t == "HEARTBEAT":
-                self.last_hb = m
-                self.modes.add(m.custom_mode)
-                self.armed_seen |= bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
-            elif t == "GLOBAL_POSITION_INT":
-                self.max_alt_m = max(self.max_alt_m, m.relative_alt / 1000.0)
-            elif t == "LOCAL_POSITION_NED":
-                self.max_north_m = max(self.max_north_m, m.x)
-
-    def close(self):
-        self._stop = True
-        self._t.join(2)
-        self.c.close()
+    def on_message(self, m):
+        t = m.get_type()
+        if t == "HEARTBEAT":
+            self.last_hb = m
+            self.modes.add(m.custom_mode)
+            self.armed_seen |= bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+        elif t == "GLOBAL_POSITION_INT":
+            self.max_alt_m = max(self.max_alt_m, m.relative_alt / 1000.0)
+        elif t == "LOCAL_POSITION_NED":
+            self.max_north_m = max(self.max_north_m, m.x)
 
 
 @pytest.mark.parametrize("profile, transport", [("ardupilot", "udp"), ("px4", "udp"),

@@ -13,12 +13,14 @@ merged, with custom_mode decoded through firmware_sim.mavlink.identity's tables 
 names for the ardupilot profile, the PX4 names QGC shows for px4: "Offboard", "Hold",
 "Land", ...), each with the vehicle time it was first seen; the STATUSTEXTs; and the last
 LOCAL_POSITION_NED.
+
+The reading thread is support.observer's; Vehicle is an Observer that paces its periodic
+sends from on_message.
 """
 from __future__ import annotations
 
 import concurrent.futures
 import struct
-import threading
 import time
 from typing import Callable, NamedTuple
 
@@ -27,6 +29,7 @@ from pymavlink import mavutil
 from firmware_sim.mavlink.identity import (ARDUCOPTER_MODE_BY_NUMBER, ARDUCOPTER_MODE_NUMBERS,
                                            PX4_MODES, PX4_ENCODING, px4_custom_mode, px4_split)
 from mavquad.host.run_process import RunProcess
+from support.observer import Observer
 
 mavlink = mavutil.mavlink
 STREAM_PERIOD_S = 0.1       # setpoint / stick streams: 10 Hz of vehicle time
@@ -57,7 +60,7 @@ class ScenarioFailed(AssertionError):
     pass
 
 
-class Vehicle:
+class Vehicle(Observer):
     """One `mavquad run --speed SPEED` and its client; use as a context manager."""
 
     def __init__(self, speed: float, profile: str = "ardupilot", seed: int = 0):
@@ -67,12 +70,13 @@ class Vehicle:
                              "--profile", profile, "--seed", str(seed))
         if not self.rp.alive() or not self.rp.links:
             raise ScenarioFailed(f"mavquad run did not start:\n{self.rp.stderr}")
-        self.conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{self.rp.port(0)}",
-                                               source_system=255, source_component=190,
-                                               dialect="all")
-        self.conn.target_system, self.conn.target_component = 1, 1
-        self._send_lock = threading.Lock()
-        self._cond = threading.Condition()
+        conn = mavutil.mavlink_connection(f"udpout:127.0.0.1:{self.rp.port(0)}",
+                                          source_system=255, source_component=190,
+                                          dialect="all")
+        conn.target_system, conn.target_component = 1, 1
+        # the GCS heartbeat is paced in vehicle time by on_message, not by the Observer
+        super().__init__(conn=conn, heartbeat_period_s=None, recv_timeout_s=0.05,
+                         vehicle_component=1, start=False)
         self.t_s = 0.0                                   # latest vehicle time seen [s]
         self.modes: list[ModeEvent] = []
         self.texts: list[tuple[float, str]] = []
@@ -85,63 +89,42 @@ class Vehicle:
         self.gcs_heartbeat = True                        # send the 1 Hz GCS heartbeat
         self.gcs_heartbeat_t_s = 0.0                     # when the last one was sent
         self._streams: dict[str, tuple[float, Callable[[], None], float]] = {}
-        self._stop = False
-        self.reader_error: BaseException | None = None
+        self._next_hb_t_s = 0.0
         self._hello()
-        self._reader = threading.Thread(target=self._read_loop, daemon=True)
-        self._reader.start()
+        self.start()
         self.wait_for(lambda v: v.modes, 10.0, "a vehicle HEARTBEAT")
         for msg_id, hz in ((mavlink.MAVLINK_MSG_ID_ATTITUDE, 20.0),
                            (mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED, 10.0)):
             self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msg_id, 1e6 / hz)
 
-    # --- plumbing --------------------------------------------------------------------------
-    def send(self, fn_name: str, *args) -> None:
-        """conn.mav.<fn_name>(*args) under the lock (two threads send)."""
-        with self._send_lock:
-            getattr(self.conn.mav, fn_name)(*args)
-
-    def _gcs_heartbeat(self) -> None:
-        self.send("heartbeat_send", mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
-
+    # --- plumbing (send() and heartbeat() are the Observer's) ----------------------------------
     def _hello(self) -> None:
         """The vehicle listens (udpin): speak until it answers."""
         deadline = time.monotonic() + 15.0
         while time.monotonic() < deadline:
-            self._gcs_heartbeat()
-            m = self.conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
-            if m is not None and m.get_srcSystem() == 1 and m.get_srcComponent() == 1:
-                self._on_message(m)
+            self.heartbeat()
+            m = self.c.recv_match(type="HEARTBEAT", blocking=True, timeout=0.5)
+            if m is not None and self.from_vehicle(m):
+                self._record(m)
                 return
         raise ScenarioFailed(f"no vehicle heartbeat:\n{self.rp.stderr}")
 
-    def _read_loop(self) -> None:
-        next_hb = 0.0
-        try:
-            while not self._stop:
-                m = self.conn.recv_match(blocking=True, timeout=0.05)
-                if m is None:
-                    continue
-                with self._cond:
-                    self._on_message(m)
-                    t = self.t_s
-                    # periodic sends, paced by the vehicle's clock
-                    if self.gcs_heartbeat and t >= next_hb:
-                        self._gcs_heartbeat()
-                        self.gcs_heartbeat_t_s = t
-                        next_hb = t + GCS_HEARTBEAT_PERIOD_S
-                    for name, (period, fn, due) in list(self._streams.items()):
-                        if t >= due:
-                            fn()
-                            self._streams[name] = (period, fn, t + period)
-                    self._cond.notify_all()
-        except BaseException as e:                 # surfaced by wait_for
-            self.reader_error = e
+    def on_message(self, m) -> None:
+        """The reading thread, with self.cond held: record, then the periodic sends, paced by
+        the vehicle's clock (an error here ends the thread; wait_for raises it)."""
+        self._record(m)
+        t = self.t_s
+        if self.gcs_heartbeat and t >= self._next_hb_t_s:
+            self.heartbeat()
+            self.gcs_heartbeat_t_s = t
+            self._next_hb_t_s = t + GCS_HEARTBEAT_PERIOD_S
+        for name, (period, fn, due) in list(self._streams.items()):
+            if t >= due:
+                fn()
+                self._streams[name] = (period, fn, t + period)
 
-    def _on_message(self, m) -> None:
+    def _record(self, m) -> None:
         kind = m.get_type()
-        if m.get_srcSystem() != 1 or m.get_srcComponent() != 1:
-            return
         boot_ms = getattr(m, "time_boot_ms", None)
         if boot_ms is not None and kind in ("ATTITUDE", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
                                             "SYSTEM_TIME"):
@@ -180,10 +163,9 @@ class Vehicle:
             self._chunks[m.id] = (t, parts)
 
     def close(self) -> None:
-        self._stop = True
-        self._reader.join(2.0)
+        self.stop()
         self.rp.stop()
-        self.conn.close()
+        self.c.close()
 
     def __enter__(self) -> "Vehicle":
         return self
@@ -197,7 +179,7 @@ class Vehicle:
         (or the wall guard, if the vehicle stops answering)."""
         t_end = self.t_s + vehicle_s
         wall_end = time.monotonic() + min(WALL_GUARD_S, 10.0 + 3.0 * vehicle_s / self.speed)
-        with self._cond:
+        with self.cond:
             while True:
                 if self.reader_error is not None:
                     raise self.reader_error
@@ -210,7 +192,7 @@ class Vehicle:
                 if time.monotonic() > wall_end:
                     raise ScenarioFailed(f"{self.speed:g}x: vehicle stopped answering waiting for "
                                          f"{what}; {self.summary()}\n{self.rp.stderr[-2000:]}")
-                self._cond.wait(0.1)
+                self.cond.wait(0.1)
 
     def wait_vehicle_s(self, dt_s: float) -> None:
         t_end = self.t_s + dt_s
@@ -324,12 +306,12 @@ class Vehicle:
     # --- streams, paced in vehicle time -----------------------------------------------------------
     def start_stream(self, name: str, fn: Callable[[], None], period_s: float = STREAM_PERIOD_S) -> None:
         fn()
-        with self._cond:
+        with self.cond:
             self._streams[name] = (period_s, fn, self.t_s + period_s)
 
     def stop_stream(self, name: str) -> float:
         """Stop a stream; returns the vehicle time it stopped at."""
-        with self._cond:
+        with self.cond:
             self._streams.pop(name, None)
             return self.t_s
 
