@@ -18,6 +18,8 @@ import pytest
 
 from support.failsafe_harness import ScenarioFailed, Vehicle, format_sequence, mavlink, run_at_speeds
 
+pytestmark = pytest.mark.blackbox
+
 FAST = 10.0
 SPEEDS = (1.0, FAST)
 

@@ -18,8 +18,9 @@ from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
 from support.observer import Observer as BaseObserver
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
-                                reason="mavsdk is not installed")
+pytestmark = [pytest.mark.blackbox,
+              pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
+                                 reason="mavsdk is not installed")]
 mavlink = mavutil.mavlink
 HOME = (47.397742, 8.545594, 488.0)
 

@@ -8,12 +8,14 @@ from __future__ import annotations
 import math
 import time
 
+import pytest
 from pymavlink import mavutil, mavwp
 
 from mavquad.host.run_process import RunProcess
 from test_mission_files import HOME, home_first_rows, wpl_text
 from support.pymavlink_client import command, connect_udp, recv, wait_vehicle_heartbeat
 
+pytestmark = pytest.mark.blackbox
 mavlink = mavutil.mavlink
 CORNERS = [(15.0, 0.0), (15.0, 15.0), (0.0, 15.0)]
 

@@ -8,6 +8,8 @@ import pytest
 
 from mavquad.host.run_process import run_command
 
+pytestmark = pytest.mark.blackbox
+
 
 def _run(*args, timeout=30):
     return subprocess.run(run_command(*args), capture_output=True, text=True, timeout=timeout,

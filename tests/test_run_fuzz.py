@@ -16,6 +16,7 @@ from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess
 
+pytestmark = pytest.mark.blackbox
 mavlink = mavutil.mavlink
 
 TYPES = [

@@ -1,12 +1,15 @@
-"""The run loop against a fake endpoint, with pymavlink clients on loopback."""
+"""The run loop against a fake endpoint, with pymavlink clients on loopback (and, for its
+pacing, on fake wall time)."""
 from __future__ import annotations
 
 import socket
 import threading
 import time
 
+import pytest
 from pymavlink import mavutil
 
+from mavquad.host.clock import RealTimeClock
 from mavquad.host.runtime import RunLoop
 from mavquad.io.tlog import TlogWriter
 from mavquad.transports import open_link
@@ -95,6 +98,7 @@ def _free_udp_port():
     return port
 
 
+@pytest.mark.blackbox
 def test_udpin_clients_get_heartbeats_and_their_own_acks():
     run = Running(["udpin:127.0.0.1:0"], speed=4.0)
     try:
@@ -114,6 +118,7 @@ def test_udpin_clients_get_heartbeats_and_their_own_acks():
     assert stats.ticks > 0 and stats.msgs_in >= 3
 
 
+@pytest.mark.blackbox
 def test_garbage_is_counted_and_the_loop_survives():
     run = Running(["udpin:127.0.0.1:0"], speed=4.0)
     try:
@@ -139,6 +144,7 @@ def test_garbage_is_counted_and_the_loop_survives():
     assert stats.handler_errors >= 1 and stats.comm_errors >= 4
 
 
+@pytest.mark.blackbox
 def test_udpout_station_and_tlog(tmp_path):
     station_port = _free_udp_port()
     station = mavutil.mavlink_connection(f"udpin:127.0.0.1:{station_port}", source_system=255)
@@ -170,10 +176,35 @@ def test_udpout_station_and_tlog(tmp_path):
     assert ("COMMAND_ACK", 1) in types and ("COMMAND_LONG", 250) in types
 
 
+class FakeWall:
+    """Wall time for the loop's clock that passes only while the loop waits: select()
+    returns nothing ready after advancing it by the whole timeout."""
+
+    def __init__(self):
+        self.ns = 0
+
+    def monotonic_ns(self) -> int:
+        return self.ns
+
+    def sleep(self, s: float) -> None:
+        self.ns += round(s * 1e9)
+
+    def select(self, rlist, wlist, xlist, timeout):
+        self.ns += round(timeout * 1e9)
+        return [], [], []
+
+
 def test_speed_paces_vehicle_time():
-    run = Running(["udpin:127.0.0.1:0"], speed=20.0)
-    time.sleep(0.5)
-    stats = run.stop()
-    # 0.5 s of wall time at 20x is about 10 s of vehicle time (loose: no timing assertion
-    # beyond "faster than real time and not unbounded")
+    wall = FakeWall()
+    vehicle = FakeVehicle()
+    clock = RealTimeClock(20.0, vehicle.t_us, period_us=vehicle.tick_us, sleep=wall.sleep,
+                          monotonic_ns=wall.monotonic_ns)
+    loop = RunLoop(vehicle, FakeEndpoint(), [], tick_us=vehicle.tick_us, clock=clock,
+                   select_fn=wall.select)
+    stats = loop.run(should_stop=lambda: wall.ns >= 500_000_000)
+    # 0.5 s of wall time at 20x is 10 s of vehicle time: faster than real time and not
+    # unbounded, and on fake wall time exactly so, less the tick not yet due at the stop
+    assert stats.wall_s == pytest.approx(0.5, abs=1e-9)
     assert 2.0 < stats.vehicle_s < 20.0
+    assert 10.0 - 0.001 - 1e-9 <= stats.vehicle_s <= 10.0
+    assert stats.slips == 0

@@ -11,8 +11,9 @@ from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess, free_udp_port
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
-                                reason="MAVProxy is not installed")
+pytestmark = [pytest.mark.blackbox,
+              pytest.mark.skipif(importlib.util.find_spec("MAVProxy") is None,
+                                 reason="MAVProxy is not installed")]
 mavlink = mavutil.mavlink
 
 from support.mavproxy_driver import MavProxy  # noqa: E402

@@ -20,8 +20,9 @@ from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
 from support.observer import Observer as BaseObserver
 
-pytestmark = pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
-                                reason="mavsdk is not installed")
+pytestmark = [pytest.mark.blackbox,
+              pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
+                                 reason="mavsdk is not installed")]
 mavlink = mavutil.mavlink
 
 SESSION = PREAMBLE + r'''

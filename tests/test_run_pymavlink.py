@@ -20,6 +20,7 @@ from pymavlink import mavutil
 from mavquad.host.run_process import RunProcess, free_udp_port
 from support.pymavlink_client import WAIT_S, command, connect_udp, recv, wait_vehicle_heartbeat
 
+pytestmark = pytest.mark.blackbox
 mavlink = mavutil.mavlink
 
 

@@ -163,6 +163,7 @@ def _recv_all(link, timeout=1.0):
     return got
 
 
+@pytest.mark.blackbox
 def test_udpout_sends_first_and_hears_the_station():
     station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     station.bind(("127.0.0.1", 0))
@@ -182,6 +183,7 @@ def test_udpout_sends_first_and_hears_the_station():
         station.close()
 
 
+@pytest.mark.blackbox
 def test_udpin_peers_only_from_valid_messages_and_fanout():
     link = open_link("udpin:127.0.0.1:0")
     port = int(link.describe().rsplit(":", 1)[1])
@@ -224,6 +226,7 @@ def test_udpin_peers_only_from_valid_messages_and_fanout():
         a.close()
 
 
+@pytest.mark.blackbox
 def test_udpin_port_in_use_is_a_one_line_error():
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
@@ -234,6 +237,7 @@ def test_udpin_port_in_use_is_a_one_line_error():
         s.close()
 
 
+@pytest.mark.blackbox
 def test_tcpin_clients_and_disconnect():
     link = open_link("tcpin:127.0.0.1:0")
     port = int(link.describe().rsplit(":", 1)[1])
@@ -276,6 +280,7 @@ def test_tcpin_clients_and_disconnect():
         link.close()
 
 
+@pytest.mark.blackbox
 def test_tcpin_port_in_use():
     s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
     s.bind(("127.0.0.1", 0))

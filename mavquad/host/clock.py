@@ -66,6 +66,7 @@ class RealTimeClock:
         # p99 lateness 711-1154 us sleeping, 414-452 us with a 200 us spin, CPU 9 -> 18 %).
         self.spin_ns = spin_us * 1000.0
         self._sleep, self._mono = sleep, monotonic_ns
+        self.monotonic_ns = monotonic_ns        # the wall clock paced on (the run loop's too)
         self._t_us = start_us
         self._start_us = start_us
         self._wall0_ns = monotonic_ns()

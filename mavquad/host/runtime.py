@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import select
 import sys
-import time
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
@@ -95,11 +94,16 @@ class RunLoop:
 
     `housekeeping()` (e.g. save changed parameters) runs about every 100 ms of wall time.
     `tlog.write(t_us, packet)` receives every packet received and one packing of every
-    message sent."""
+    message sent.
+
+    `clock` (default RealTimeClock(speed), then `speed` is its own) is the pacer; the loop
+    reads wall time only from `clock.monotonic_ns` and waits only in `select_fn`, so a test
+    can run it on fake time by passing both."""
 
     def __init__(self, vehicle: Stepper, endpoint: Endpoint, links: Sequence[Link], *,
                  tick_us: int, speed: float = 1.0, tlog=None,
-                 housekeeping: Callable[[], None] | None = None, log=None):
+                 housekeeping: Callable[[], None] | None = None, log=None,
+                 clock: RealTimeClock | None = None, select_fn=select.select):
         self.vehicle = vehicle
         self.endpoint = endpoint
         self.links = list(links)
@@ -107,7 +111,9 @@ class RunLoop:
             if link.link_id != i:
                 raise ValueError("open links with link_id = their index in the list")
         self.tick_us = int(tick_us)
-        self.pacer = RealTimeClock(speed, vehicle.t_us, period_us=int(tick_us))
+        self.pacer = (clock if clock is not None
+                      else RealTimeClock(speed, vehicle.t_us, period_us=int(tick_us)))
+        self._select = select_fn
         self.tlog = tlog
         self.housekeeping = housekeeping
         self.stats = RunStats()
@@ -227,8 +233,8 @@ class RunLoop:
         # Timer slack and gc.freeze (measured: a 5 ms gen-1 pause per few seconds at 1x
         # goes away).
         prepare_realtime()
-        mono = time.monotonic_ns
-        sel = select.select
+        mono = pacer.monotonic_ns
+        sel = self._select
         step = vehicle.step
         poll = self.endpoint.poll
         links = self.links
