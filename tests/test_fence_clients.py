@@ -36,7 +36,7 @@ from mavquad.host.run_process import RunProcess, free_udp_port
 from support.mavsdk_session import PREAMBLE
 from support.observer import Observer as BaseObserver
 
-pytestmark = [pytest.mark.blackbox,
+pytestmark = [pytest.mark.blackbox, pytest.mark.xdist_group("fence_clients"),   # one flight
               pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
                                  reason="mavsdk is not installed")]
 mavlink = mavutil.mavlink
