@@ -1,5 +1,5 @@
-"""The arming checks of issue 4, item 7: each refusal with its own text (commander.py
-prearm_reason, gains.gain_inconsistency, fence_mode._fence_prearm, auto_mode._auto_check),
+"""The arming checks of issue 4, item 7: each refusal with its own text (commander/arming.py
+prearm_reason in commander/arming.py, gains.gain_inconsistency, FenceMonitor.arming_reason, Auto.check),
 on scripted samples (no physics)."""
 import math
 
@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import all as mavlink
 from firmware_sim import frames
 from firmware_sim.control.gains import AXES, PRESETS, gain_inconsistency
 from firmware_sim.nav.mission import FENCE, MISSION, Item
-from test_commander_logic import HOME, Rig
+from support.commander_rig import HOME, Rig
 
 M = mavlink
 

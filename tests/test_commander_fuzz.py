@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 
 from firmware_sim.commander.api import MODES
 from firmware_sim.types import AttitudeSetpoint, PositionSetpoint
-from test_commander_logic import Rig
+from support.commander_rig import Rig
 
 num = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.floats(-50, 50))
 opt_num = st.one_of(st.none(), num)

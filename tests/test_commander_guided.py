@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from test_commander_flight import Flight, alt
+from support.flight import Flight, alt
 
 
 def test_offboard_position_target_on_the_ground_takes_off_px4_style():

@@ -6,7 +6,7 @@ import math
 import pytest
 
 from firmware_sim.commander.commander import Commander
-from test_commander_flight import HOME, Flight
+from support.flight import HOME, Flight
 
 
 def texts(f) -> list[str]:

@@ -1,4 +1,4 @@
-"""The geofence in flight (fence_mode.py), closed loop on vehicle time: the lead's Vehicle
+"""The geofence in flight (commander/fence_monitor.py), closed loop on vehicle time: the lead's Vehicle
 (plant + firmware in lockstep) with the Commander as its setpoint source, as in
 test_commander_flight.py; and through MAVLink on the in-memory Session for
 DO_FENCE_ENABLE, FENCE_STATUS and SYS_STATUS's geofence bits.  Each test asserts what the
@@ -14,8 +14,8 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
 from firmware_sim.nav.mission import FENCE, Item
-from test_commander_flight import PHYSICS_HZ, Flight, HOME
-from test_mavlink_commander import Stack
+from support.flight import PHYSICS_HZ, Flight, HOME
+from support.stack import Stack
 from support.mavlink_fakes import of_type
 
 M = mavlink

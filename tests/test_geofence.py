@@ -1,4 +1,4 @@
-"""The geofence: geometry (geofence.py) and the Commander's breach handling (fence_mode.py),
+"""The geofence: geometry (geofence.py) and the Commander's breach handling (commander/fence_monitor.py),
 in process, lockstep on vehicle time."""
 from __future__ import annotations
 

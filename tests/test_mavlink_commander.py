@@ -7,51 +7,10 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from mavquad.host.session import Session
-from support.mavlink_fakes import Client, acks, of_type
+from support.mavlink_fakes import Client, of_type
+from support.stack import Stack
 
 NAN = math.nan
-
-
-class Stack:
-    def __init__(self, profile="ardupilot"):
-        self.session = Session([], profile=profile)
-        self.ep = self.session.endpoint
-        self.vehicle = self.session.vehicle
-        self.gcs = Client(sysid=245, compid=190, peer="mavsdk")
-        self.last = {}
-
-    @property
-    def t_us(self):
-        return self.vehicle.t_us
-
-    def send(self, msg):
-        self.gcs.send(self.ep, msg, self.t_us)
-
-    def cmd(self, command, *params):
-        p = list(params) + [NAN] * (7 - len(params))
-        self.send(self.gcs.mav.command_long_encode(1, 1, command, 0, *p))
-        out = self.gcs.wire(self.ep.poll(self.t_us))
-        self._note(out)
-        a = acks(out)
-        assert len(a) == 1 and a[0].command == command
-        return a[0], out
-
-    def _note(self, out):
-        for m, _ in out:
-            self.last[m.get_type()] = m
-
-    def run(self, seconds, every_tick=None):
-        end = self.t_us + int(seconds * 1e6)
-        out = []
-        while self.t_us < end:
-            if every_tick:
-                every_tick()
-            self.vehicle.step()
-            got = self.gcs.wire(self.ep.poll(self.t_us))
-            self._note(got)
-            out += got
-        return out
 
 
 def test_arm_takeoff_offboard_land_ardupilot():

@@ -7,51 +7,15 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim import frames
-from test_mavlink_commander import Stack as _Stack
 from support.mavlink_fakes import of_type
-from test_mission_protocol import upload
+from support.mission_client import upload
+from support.stack import HOME, MissionStack as Stack, fly, item, ll
 
 M = mavlink
 NAN = math.nan
-HOME = (47.397742, 8.545594, 488.0)
-
-
-class Stack(_Stack):
-    def poll(self, client=None):
-        out = self.gcs.wire(self.ep.poll(self.t_us))
-        self._note(out)
-        return out
-
-
-def ll(n, e):
-    lat, lon, _ = frames.global_from_ned(n, e, 0.0, *HOME)
-    return int(round(lat * 1e7)), int(round(lon * 1e7))
-
-
-def item(seq, n=0.0, e=0.0, alt=10.0, command=16, frame=6, p1=0.0, p2=0.0, p4=NAN, here=False):
-    lat, lon = (0, 0) if here else ll(n, e)
-    return (seq, frame, command, p1, p2, p4, lat, lon, alt, 0)
 
 
 SQUARE_NE = [(20.0, 0.0), (20.0, 20.0), (0.0, 20.0), (0.0, 0.0)]
-
-
-def fly(s, seconds, until=None):
-    """Step the vehicle; MISSION_ITEM_REACHED as (seq, vehicle NED position then), output."""
-    reached, out = [], []
-    end = s.t_us + int(seconds * 1e6)
-    while s.t_us < end:
-        s.vehicle.step()
-        got = s.gcs.wire(s.ep.poll(s.t_us))
-        s._note(got)
-        out += got
-        for m in of_type(got, "MISSION_ITEM_REACHED"):
-            e = s.session.commander.sample.estimate
-            reached.append((m.seq, frames.ned_from_paper(e.x_m, e.y_m, e.z_m)))
-        if until is not None and until():
-            break
-    return reached, out
 
 
 def test_square_at_10_m_then_rtl_ends_disarmed_at_home():

@@ -10,29 +10,10 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from mavquad.host.session import Session, SessionError
-from test_mission_auto import HOME, Stack, fly, item, ll
-from test_mission_protocol import upload
+from support.mission_client import home_first_rows, upload, wpl_text
+from support.stack import MissionStack as Stack, fly, item, ll
 
 M = mavlink
-
-
-def wpl_text(rows):
-    """QGC WPL 110 lines: seq current frame command p1 p2 p3 p4 lat lon alt autocontinue."""
-    lines = ["QGC WPL 110"]
-    for r in rows:
-        lines.append("\t".join(str(v) for v in r))
-    return "\n".join(lines) + "\n"
-
-
-def home_first_rows():
-    lat0, lon0 = HOME[0], HOME[1]
-    pts = [ll(15.0, 0.0), ll(15.0, 15.0), ll(0.0, 15.0)]
-    rows = [(0, 1, 0, 16, 0, 0, 0, 0, lat0, lon0, HOME[2], 1),            # home, AMSL
-            (1, 0, 3, 22, 0, 0, 0, 0, 0, 0, 8, 1)]
-    for i, (la, lo) in enumerate(pts):
-        rows.append((2 + i, 0, 3, 16, 0, 1.5, 0, 0, la * 1e-7, lo * 1e-7, 8, 1))   # radius 1.5 m
-    rows.append((5, 0, 3, 20, 0, 0, 0, 0, 0, 0, 0, 1))
-    return rows, pts
 
 
 def test_params_file_keeps_the_mission(tmp_path):

@@ -12,8 +12,9 @@ from hypothesis import given, settings, strategies as st
 from firmware_sim import frames
 from firmware_sim.modes.auto import PASS_BOUND_FRAC
 from firmware_sim.nav.trajectory import MIN_CORNER_SPEED_M_S, Trajectory, plan_corner
-from test_mission_auto import M, Stack, fly, item
-from test_mission_protocol import upload
+from pymavlink.dialects.v20 import all as M
+from support.mission_client import upload
+from support.stack import MissionStack as Stack, fly, item
 
 DT = 0.02
 ACC = 2.5                      # WP_ACC's default

@@ -8,56 +8,14 @@ import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
 from support.mavlink_fakes import Rig, of_type
+from support.mission_client import LAT, LON, download, send_item, upload, wp
 
 M = mavlink
 NAN = math.nan
-LAT, LON = 473977420, 85455940
-
-
-def wp(seq, lat=LAT, lon=LON, alt=10.0, frame=6, command=16, p1=0.0, p2=0.0, p4=NAN, mission_type=0):
-    return (seq, frame, command, p1, p2, p4, lat, lon, alt, mission_type)
-
-
-def send_item(rig, it, plain=False):
-    seq, frame, command, p1, p2, p4, lat, lon, alt, mt = it
-    if plain:
-        rig.send(rig.gcs.mav.mission_item_encode(1, 1, seq, frame, command, 0, 1, p1, p2, 0, p4,
-                                                 lat * 1e-7, lon * 1e-7, alt, mt))
-    else:
-        rig.send(rig.gcs.mav.mission_item_int_encode(1, 1, seq, frame, command, 0, 1, p1, p2, 0, p4,
-                                                     lat, lon, alt, mt))
-
-
-def upload(rig, items, mission_type=0, plain=False):
-    """The client side of an upload: answers each request; returns (final ack, all output)."""
-    rig.send(rig.gcs.mav.mission_count_encode(1, 1, len(items), mission_type))
-    seen = []
-    for _ in range(len(items) + 2):
-        out = rig.poll()
-        seen += out
-        acks = of_type(out, "MISSION_ACK")
-        if acks:
-            return acks[0], seen
-        req, = of_type(out, "MISSION_REQUEST_INT")
-        assert req.mission_type == mission_type and req.target_system == rig.gcs.mav.srcSystem
-        send_item(rig, items[req.seq], plain)
-    raise AssertionError("no MISSION_ACK")
 
 
 SQUARE = [wp(0, command=22, lat=0, lon=0)] + [wp(i, LAT + 1000 * i, LON) for i in range(1, 5)] \
     + [wp(5, 0, 0, 0.0, frame=2, command=20)]
-
-
-def download(rig, mission_type=0, request="MISSION_REQUEST_INT"):
-    rig.send(rig.gcs.mav.mission_request_list_encode(1, 1, mission_type))
-    count = of_type(rig.poll(), "MISSION_COUNT")[0].count
-    got = []
-    for seq in range(count):
-        enc = rig.gcs.mav.mission_request_int_encode if request == "MISSION_REQUEST_INT" \
-            else rig.gcs.mav.mission_request_encode
-        rig.send(enc(1, 1, seq, mission_type))
-        got += of_type(rig.poll(), "MISSION_ITEM_INT" if request == "MISSION_REQUEST_INT" else "MISSION_ITEM")
-    return got
 
 
 def test_upload_then_download_gives_it_back():

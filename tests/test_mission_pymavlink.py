@@ -12,7 +12,8 @@ import pytest
 from pymavlink import mavutil, mavwp
 
 from mavquad.host.run_process import RunProcess
-from test_mission_files import HOME, home_first_rows, wpl_text
+from support.mission_client import home_first_rows, wpl_text
+from support.stack import HOME
 from support.pymavlink_client import command, connect_udp, recv, wait_vehicle_heartbeat
 
 pytestmark = pytest.mark.blackbox

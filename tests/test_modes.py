@@ -13,7 +13,7 @@ from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.firmware import Firmware
 from firmware_sim.modes.base import Mode
 from firmware_sim.modes.registry import mode_registry
-from firmware_sim.nav.mission import MISSION, Item
+from firmware_sim.nav.mission import Item
 from firmware_sim.params import ParamStore
 from firmware_sim.types import Estimate, SensorSample
 from mavquad.experiments.mission_report import estimate

@@ -9,7 +9,7 @@ from firmware_sim.frames import global_from_ned, paper_from_ned
 from firmware_sim.nav.mission import MISSION, RALLY, Item
 from firmware_sim.nav.rally import (RALLY_PARAMS, RallyPoint, choose_destination, nearest,
                                 point_from_item, points_from_items)
-from test_commander_flight import HOME, Flight, alt
+from support.flight import HOME, Flight, alt
 
 M = mavlink
 NAN = math.nan
