@@ -1,6 +1,6 @@
 """The arming checks of issue 4, item 7: each refusal with its own text (commander/arming.py
-prearm_reason in commander/arming.py, gains.gain_inconsistency, FenceMonitor.arming_reason, Auto.check),
-on scripted samples (no physics)."""
+prearm_reason, gains.gain_inconsistency, FenceMonitor.arming_reason, Auto.check), on
+scripted samples (no physics)."""
 import math
 
 import numpy as np
