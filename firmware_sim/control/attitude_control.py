@@ -5,6 +5,10 @@ The derivative term uses the measured Euler-angle rates from the body rates (eq.
 the reference angular accelerations of eq. 46 are zero (step setpoints, erratum 8).
 A NaN psi setpoint makes yaw a rate loop: the D gain acts on the yaw-rate error and the
 heading is not held.
+
+eq. 35 is written once, euler_rates_xp(..., xp) against an array namespace
+(firmware_sim.xp): euler_rates is its scalar form, the batch (batch_cascade.py) runs it on
+numpy arrays.
 """
 from __future__ import annotations
 
@@ -13,17 +17,21 @@ import math
 from firmware_sim.frames import wrap_pi
 from firmware_sim.control.pid import PID
 from firmware_sim.types import AttitudeSetpoint, Estimate, Saturation, VirtualInputs
+from firmware_sim.xp import scalar_form
 
 
-def euler_rates(phi: float, theta: float, wx: float, wy: float, wz: float) -> tuple[float, float, float]:
-    """eq. 35: body rates -> (phi', theta', psi') [rad/s]. Singular at theta = +-90 deg."""
-    s_ph, c_ph = math.sin(phi), math.cos(phi)
-    c_th = math.cos(theta)
-    if abs(c_th) < 1e-6:
-        c_th = 1e-6 if c_th >= 0.0 else -1e-6
-    t_th = math.sin(theta) / c_th
+def euler_rates_xp(phi, theta, wx, wy, wz, xp):
+    """eq. 35: body rates -> (phi', theta', psi') [rad/s], for one vehicle or N
+    (firmware_sim.xp). Singular at theta = +-90 deg."""
+    s_ph, c_ph = xp.sin(phi), xp.cos(phi)
+    c_th = xp.cos(theta)
+    c_th = xp.where(xp.abs(c_th) < 1e-6, xp.where(c_th >= 0.0, 1e-6, -1e-6), c_th)
+    t_th = xp.sin(theta) / c_th
     k = wz * c_ph + wy * s_ph
     return wx + k * t_th, wy * c_ph - wz * s_ph, k / c_th
+
+
+euler_rates = scalar_form(euler_rates_xp, "euler_rates")   # (phi, theta, wx, wy, wz)
 
 
 class AttitudeController:

@@ -1,16 +1,16 @@
 """The cascade in array form: N vehicles at once, one numpy array element per vehicle.
 
-This mirrors, operation for operation, the scalar code the real-time loop runs:
-  - PIDArrays.update         <- pid.PID.update            (eq. 42 with the PID's extras)
-  - thrust_and_tilt          <- position_control.thrust_and_tilt   (eq. 44, erratum 6)
-  - euler_rates              <- attitude_control.euler_rates       (eq. 35)
-  - mix                      <- mixer.mix                 (eq. 41 + saturation strategy)
-  - BatchCascade             <- cascade.Cascade           (eq. 45 -> 44, eq. 46 -> 47 -> 41)
-Every branch of the scalar code is an `np.where` here, evaluated in the same order with
-the same floating-point operations, so a batch vehicle follows the scalar vehicle to
-rounding (tests/test_batch_cascade.py binds each pair with hypothesis; the whole
-trajectory is bound by tests/test_batch.py).  The scalar code stays branchy CPython
-because, for one vehicle, numpy's per-call cost would dominate (ARCHITECTURE.md).
+The formulas are not re-typed here: each is written once against an array namespace
+(firmware_sim.xp) next to its scalar use, and called here with xp=NUMPY:
+  - PIDArrays.update   = pid.pid_update                         (eq. 42 with the PID's extras)
+  - thrust_and_tilt    = position_control.thrust_and_tilt_xp    (eq. 44, erratum 6)
+  - euler_rates        = attitude_control.euler_rates_xp        (eq. 35)
+  - mix                = mixer.mix_saturated                    (eq. 41 + saturation strategy)
+  - BatchCascade       <- cascade.Cascade   (eq. 45 -> 44, eq. 46 -> 47 -> 41: the wiring)
+Every branch of the scalar code is an `xp.where`, so a batch vehicle follows the scalar
+vehicle to the bit (tests/test_batch_cascade.py binds each pair with hypothesis; the whole
+trajectory is bound by tests/test_batch.py).  For one vehicle numpy's per-call cost would
+dominate, so the real-time loop runs the scalar form of the same functions (plain floats).
 
 Limits of the array form (checked, ValueError otherwise): every vehicle tracks a finite
 position and a finite heading (the step experiments and Monte Carlo runs this serves);
@@ -26,25 +26,14 @@ from typing import Mapping
 import numpy as np
 
 from firmware_sim.airframe import GRAVITY_M_S2
+from firmware_sim.control.attitude_control import euler_rates_xp
 from firmware_sim.control.cascade import MIN_VERTICAL_ACCEL_FRACTION
 from firmware_sim.control.gains import AXES
-
-TWO_PI = 2.0 * math.pi
-_TWO_PI_LITERAL = 6.283185307179586     # the constant pid.py writes out
-
-
-def wrap_pi(angle_rad):
-    """frames.wrap_pi on arrays: [-pi, pi) (numpy's % is Python's floor modulo)."""
-    return (angle_rad + math.pi) % TWO_PI - math.pi
-
-
-def _map(fn, *arrays):
-    """fn (a `math` function) element by element.  numpy's SIMD arcsin and hypot differ
-    from libm's in the last bit for some arguments; the position loop runs at 50 Hz, so
-    calling the scalar loop's own functions costs little and keeps the twins identical."""
-    n = max(np.size(a) for a in arrays)
-    lists = [np.broadcast_to(a, (n,)).tolist() for a in arrays]
-    return np.fromiter(map(fn, *lists), dtype=float, count=n)
+from firmware_sim.control.mixer import mix_saturated
+from firmware_sim.control.pid import derivative_filter, pid_update
+from firmware_sim.control.position_control import thrust_and_tilt_xp
+from firmware_sim.frames import wrap_pi     # works on arrays as it is
+from firmware_sim.xp import NUMPY
 
 
 class PIDArrays:
@@ -55,6 +44,7 @@ class PIDArrays:
         self.n = n
         self.kp, self.ki, self.kd = kp, ki, kd
         self.i_limit, self.out_limit, self.i_zone = i_limit, out_limit, i_zone
+        # only when some limit is finite do the output-limit tests run (else no-ops)
         self._out_limited = bool(np.isfinite(out_limit).any())
         self.set_cutoff(d_cutoff_hz)
         self.integral = np.zeros(n)
@@ -62,14 +52,9 @@ class PIDArrays:
         self._has_rate = False           # the batch starts and resets together
 
     def set_cutoff(self, d_cutoff_hz) -> None:
-        fc = np.broadcast_to(np.asarray(d_cutoff_hz, dtype=float), (self.n,))
-        self._filtered = fc > 0.0
-        self._any_filtered = bool(self._filtered.any())
-        rc = np.full(self.n, math.inf)
-        # the same operation as pid.py: rc = 1 / (2 pi fc)
+        self.d_cutoff_hz = np.broadcast_to(np.asarray(d_cutoff_hz, dtype=float), (self.n,))
         with np.errstate(over="ignore"):
-            np.divide(1.0, _TWO_PI_LITERAL * fc, out=rc, where=self._filtered)
-        self._rc = rc
+            self._filtered, self._rc = derivative_filter(self.d_cutoff_hz, NUMPY)
 
     def reset(self) -> None:
         self.integral = np.zeros(self.n)
@@ -78,124 +63,26 @@ class PIDArrays:
 
     def update(self, error, measured_rate, dt_s: float, reference_rate=0.0, saturation=0):
         """pid.PID.update for every vehicle; saturation is an int array (+1, -1, 0)."""
-        if self._any_filtered and self._has_rate:
-            rf = self._rate_filtered
-            filt = rf + (dt_s / (self._rc + dt_s)) * (measured_rate - rf)
-            rate = np.where(self._filtered, filt, measured_rate)
-        else:
-            rate = measured_rate
-            self._has_rate = True
-        self._rate_filtered = rate
-        p_d = self.kp * error + self.kd * (reference_rate - rate)
-        ki = self.ki
-        integral = self.integral
-        step = ki * error * dt_s
-        zone = self.i_zone
-        active = (ki != 0.0) & (-zone <= error) & (error <= zone)
-        grown = integral + step
-        up = active & (step > 0.0) & (saturation <= 0)
-        down = active & (step < 0.0) & (saturation >= 0)
-        limited = self._out_limited
-        if limited:
-            trial = p_d + integral + step
-            up &= trial <= self.out_limit
-            down &= trial >= -self.out_limit
-        integral = np.where(up, np.minimum(self.i_limit, grown),
-                            np.where(down, np.maximum(-self.i_limit, grown), integral))
-        self.integral = integral
-        out = p_d + integral
-        if not limited:          # +-inf limits: the clamp and the test above are no-ops
-            return out
-        lim = self.out_limit
-        return np.where(out > lim, lim, np.where(out < -lim, -lim, out))
+        return pid_update(self, error, measured_rate, dt_s, reference_rate, saturation, xp=NUMPY)
 
 
 def thrust_and_tilt(ax, ay, az, psi, mass_kg, g, max_thrust_n, tan_tilt_max, min_az_m_s2):
     """position_control.thrust_and_tilt for arrays (tan of the tilt limit passed in).
 
     Returns (U1 [N], phi, theta [rad], sx, sy, sz saturation flags as int arrays)."""
-    fz = az + g
-    fz_max = max_thrust_n / mass_kg
-    hi, lo = fz > fz_max, fz < min_az_m_s2
-    sz = np.where(hi, 1, np.where(lo, -1, 0))
-    fz = np.where(hi, fz_max, np.where(lo, min_az_m_s2, fz))
-    h = _map(math.hypot, ax, ay)
-    h_max = fz * tan_tilt_max
-    room = np.sqrt(np.maximum(0.0, fz_max * fz_max - fz * fz))
-    h_max = np.where(room < h_max, room, h_max)
-    over = h > h_max
-    k = np.where(over, h_max / np.where(over, h, 1.0), 1.0)
-    ax = np.where(over, ax * k, ax)
-    ay = np.where(over, ay * k, ay)
-    sx = np.where(over, np.where(ax > 0, 1, -1), 0)
-    sy = np.where(over, np.where(ay > 0, 1, -1), 0)
-    u1 = mass_kg * np.sqrt(ax * ax + ay * ay + fz * fz)       # eq. 44, erratum 6
-    s_ps, c_ps = np.sin(psi), np.cos(psi)
-    phi = _map(math.asin, np.clip(mass_kg * (s_ps * ax - c_ps * ay) / u1, -1.0, 1.0))
-    theta = _map(math.asin, np.clip(mass_kg * (c_ps * ax + s_ps * ay) / (u1 * np.cos(phi)),
-                                    -1.0, 1.0))
-    return u1, phi, theta, sx, sy, sz
+    return thrust_and_tilt_xp(ax, ay, az, psi, mass_kg, g, max_thrust_n, tan_tilt_max,
+                              min_az_m_s2, NUMPY)
 
 
 def euler_rates(phi, theta, wx, wy, wz):
     """attitude_control.euler_rates (eq. 35) for arrays."""
-    s_ph, c_ph = np.sin(phi), np.cos(phi)
-    c_th = np.cos(theta)
-    c_th = np.where(np.abs(c_th) < 1e-6, np.where(c_th >= 0.0, 1e-6, -1e-6), c_th)
-    t_th = np.sin(theta) / c_th
-    k = wz * c_ph + wy * s_ph
-    return wx + k * t_th, wy * c_ph - wz * s_ph, k / c_th
+    return euler_rates_xp(phi, theta, wx, wy, wz, NUMPY)
 
 
 def mix(u1, u2, u3, u4, b, l, d, w_sq_max):
     """mixer.mix for arrays: eq. 41 with the saturation strategy (roll/pitch kept first,
     then yaw, the collective last).  Returns ((w1..w4 squared), (s1..s4 flags))."""
-    c = u1 / (4.0 * b)
-    lb2 = 2.0 * l * b
-    roll = u2 / lb2
-    pitch = u3 / lb2
-    yaw = u4 / (4.0 * d)
-    a, r = np.abs(pitch), np.abs(roll)
-    zero = np.zeros(np.shape(c), dtype=int)
-    # 1. roll/pitch spread  (each `if x.any()` only skips work that would change nothing)
-    spread = 2.0 * np.where(a > r, a, r)
-    over = spread > w_sq_max * (1.0 + 1e-9)
-    s2 = s3 = zero
-    if over.any():
-        s2 = np.where(over & (spread == 2.0 * r), np.where(roll > 0.0, 1, -1), 0)
-        s3 = np.where(over & (spread == 2.0 * a), np.where(pitch > 0.0, 1, -1), 0)
-        k = w_sq_max / np.where(over, spread, 1.0)
-        roll = np.where(over, roll * k, roll)
-        pitch = np.where(over, pitch * k, pitch)
-        a = np.where(over, a * k, a)
-        r = np.where(over, r * k, r)
-    # 2. yaw gets the range left
-    yaw_room = 0.5 * (w_sq_max - a - r)
-    yaw_room = np.where(yaw_room < 0.0, 0.0, yaw_room)
-    up, down = yaw > yaw_room, yaw < -yaw_room
-    s4 = zero
-    if up.any() or down.any():
-        s4 = np.where(up, np.where(yaw > yaw_room * (1.0 + 1e-9) + 1e-9 * w_sq_max, 1, 0),
-                      np.where(down, np.where(yaw < -yaw_room * (1.0 + 1e-9) - 1e-9 * w_sq_max,
-                                              -1, 0), 0))
-        yaw = np.where(up, yaw_room, np.where(down, -yaw_room, yaw))
-    p1, p2, p3, p4 = -pitch - yaw, -roll + yaw, pitch - yaw, roll + yaw
-    hi = np.maximum(np.maximum(p1, p2), np.maximum(p3, p4))
-    lo = np.minimum(np.minimum(p1, p2), np.minimum(p3, p4))
-    # 3. the collective shifts to fit
-    tol = 1e-9 * w_sq_max
-    top = w_sq_max - hi
-    c_hi = c > top
-    s1 = zero
-    if c_hi.any():
-        s1 = np.where(c_hi, np.where(c > top + tol, 1, 0), 0)
-        c = np.where(c_hi, top, c)
-    c_lo = c < -lo
-    if c_lo.any():
-        s1 = np.where(c_lo, np.where(c < -lo - tol, -1, 0), s1)
-        c = np.where(c_lo, -lo, c)
-    w = tuple(np.minimum(w_sq_max, np.maximum(0.0, c + p)) for p in (p1, p2, p3, p4))
-    return w, (s1, s2, s3, s4)
+    return mix_saturated(u1, u2, u3, u4, b, l, d, w_sq_max, NUMPY)
 
 
 def _column(params: Mapping[str, object], name: str, n: int) -> np.ndarray:

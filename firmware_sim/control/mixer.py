@@ -7,10 +7,17 @@ Saturation strategy (attitude authority before collective thrust):
   2. yaw (U4) gets what range is left, limited on its own;
   3. the collective (U1) is then shifted to fit the range: thrust gives way last.
 The flags of what was limited go back to the integrators (anti-windup).
+
+The strategy is written once, mix_saturated(..., xp) against an array namespace
+(firmware_sim.xp): mix() runs its scalar form for one vehicle, the batch
+(batch_cascade.mix) the numpy form for N.
 """
 from __future__ import annotations
 
 from firmware_sim.types import NO_SATURATION, MotorCommand, Saturation, VirtualInputs
+from firmware_sim.xp import scalar_form
+
+_FREE = (0, 0, 0, 0)
 
 
 def allocate(w_sq: MotorCommand, b: float, l: float, d: float) -> VirtualInputs:
@@ -31,50 +38,64 @@ def mix_unlimited(u: VirtualInputs, b: float, l: float, d: float) -> MotorComman
     return MotorCommand(c - pitch - yaw, c - roll + yaw, c + pitch - yaw, c + roll + yaw)
 
 
-def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tuple[MotorCommand, Saturation]:
-    """eq. 41 with the saturation strategy above; every w^2 in [0, w_sq_max]."""
-    u1, u2, u3, u4 = u
+def mix_saturated(u1, u2, u3, u4, b, l, d, w_sq_max, xp):
+    """eq. 41 with the saturation strategy above, for one vehicle or N (firmware_sim.xp):
+    ((w1..w4 squared, each in [0, w_sq_max]), (s1..s4 flags: +1 upper, -1 lower, 0))."""
     c = u1 / (4.0 * b)
     lb2 = 2.0 * l * b
     roll = u2 / lb2          # rotors 4 (+) and 2 (-)
     pitch = u3 / lb2         # rotors 3 (+) and 1 (-)
     yaw = u4 / (4.0 * d)     # rotors 2, 4 (+) and 1, 3 (-)
-    s1 = s2 = s3 = s4 = 0
-    a, r = abs(pitch), abs(roll)
+    s1 = s2 = s3 = s4 = xp.int_zeros(c)
+    a, r = xp.abs(pitch), xp.abs(roll)
     # 1. roll/pitch: their spread, 2 max(|roll|, |pitch|), must fit in the range.
-    spread = 2.0 * (a if a > r else r)
-    if spread > w_sq_max * (1.0 + 1e-9):
-        k = w_sq_max / spread
-        if spread == 2.0 * r:
-            s2 = 1 if roll > 0.0 else -1
-        if spread == 2.0 * a:
-            s3 = 1 if pitch > 0.0 else -1
-        roll, pitch, a, r = roll * k, pitch * k, a * k, r * k
+    #    (each `if xp.any(...)` only skips work that would change nothing)
+    spread = 2.0 * xp.where(a > r, a, r)
+    over = spread > w_sq_max * (1.0 + 1e-9)
+    if xp.any(over):
+        k = w_sq_max / xp.where(over, spread, 1.0)
+        s2 = xp.where(over & (spread == 2.0 * r), xp.where(roll > 0.0, 1, -1), 0)
+        s3 = xp.where(over & (spread == 2.0 * a), xp.where(pitch > 0.0, 1, -1), 0)
+        roll = xp.where(over, roll * k, roll)
+        pitch = xp.where(over, pitch * k, pitch)
+        a = xp.where(over, a * k, a)
+        r = xp.where(over, r * k, r)
     # 2. yaw: the spread becomes max(2 max(a, r), a + r + 2 |yaw|).
     yaw_room = 0.5 * (w_sq_max - a - r)
-    if yaw_room < 0.0:
-        yaw_room = 0.0
-    if yaw > yaw_room:
-        yaw, s4 = yaw_room, (1 if yaw > yaw_room * (1.0 + 1e-9) + 1e-9 * w_sq_max else 0)
-    elif yaw < -yaw_room:
-        yaw, s4 = -yaw_room, (-1 if yaw < -yaw_room * (1.0 + 1e-9) - 1e-9 * w_sq_max else 0)
+    yaw_room = xp.where(yaw_room < 0.0, 0.0, yaw_room)
+    up, down = yaw > yaw_room, yaw < -yaw_room
+    if xp.any(up | down):
+        s4 = xp.where(up, xp.where(yaw > yaw_room * (1.0 + 1e-9) + 1e-9 * w_sq_max, 1, 0),
+                      xp.where(down, xp.where(yaw < -yaw_room * (1.0 + 1e-9) - 1e-9 * w_sq_max,
+                                              -1, 0), 0))
+        yaw = xp.where(up, yaw_room, xp.where(down, -yaw_room, yaw))
     p1, p2, p3, p4 = -pitch - yaw, -roll + yaw, pitch - yaw, roll + yaw
-    hi, lo = max(p1, p2, p3, p4), min(p1, p2, p3, p4)
+    hi = xp.maximum(xp.maximum(p1, p2), xp.maximum(p3, p4))
+    lo = xp.minimum(xp.minimum(p1, p2), xp.minimum(p3, p4))
     # 3. collective: c in [-lo, w_sq_max - hi] (flagged beyond rounding only).
     tol = 1e-9 * w_sq_max
-    if c > w_sq_max - hi:
-        c, s1 = w_sq_max - hi, (1 if c > w_sq_max - hi + tol else 0)
-    if c < -lo:
-        c, s1 = -lo, (-1 if c < -lo - tol else 0)
+    top = w_sq_max - hi
+    c_hi = c > top
+    if xp.any(c_hi):
+        s1 = xp.where(c_hi, xp.where(c > top + tol, 1, 0), s1)
+        c = xp.where(c_hi, top, c)
+    c_lo = c < -lo
+    if xp.any(c_lo):
+        s1 = xp.where(c_lo, xp.where(c < -lo - tol, -1, 0), s1)
+        c = xp.where(c_lo, -lo, c)
     w1, w2, w3, w4 = c + p1, c + p2, c + p3, c + p4
-    # Only rounding can leave the range here: clamp with comparisons (cheaper than calls).
-    if w1 < 0.0: w1 = 0.0  # noqa: E701
-    if w2 < 0.0: w2 = 0.0  # noqa: E701
-    if w3 < 0.0: w3 = 0.0  # noqa: E701
-    if w4 < 0.0: w4 = 0.0  # noqa: E701
-    if w1 > w_sq_max: w1 = w_sq_max  # noqa: E701
-    if w2 > w_sq_max: w2 = w_sq_max  # noqa: E701
-    if w3 > w_sq_max: w3 = w_sq_max  # noqa: E701
-    if w4 > w_sq_max: w4 = w_sq_max  # noqa: E701
-    sat = NO_SATURATION if not (s1 or s2 or s3 or s4) else Saturation(s1, s2, s3, s4)
-    return MotorCommand(w1, w2, w3, w4), sat
+    # Only rounding can leave the range here (a NaN stays NaN: the plant stops that rotor).
+    w1 = xp.where(w1 < 0.0, 0.0, xp.where(w1 > w_sq_max, w_sq_max, w1))
+    w2 = xp.where(w2 < 0.0, 0.0, xp.where(w2 > w_sq_max, w_sq_max, w2))
+    w3 = xp.where(w3 < 0.0, 0.0, xp.where(w3 > w_sq_max, w_sq_max, w3))
+    w4 = xp.where(w4 < 0.0, 0.0, xp.where(w4 > w_sq_max, w_sq_max, w4))
+    return (w1, w2, w3, w4), (s1, s2, s3, s4)
+
+
+_mix = scalar_form(mix_saturated)
+
+
+def mix(u: VirtualInputs, b: float, l: float, d: float, w_sq_max: float) -> tuple[MotorCommand, Saturation]:
+    """eq. 41 with the saturation strategy above; every w^2 in [0, w_sq_max]."""
+    w, s = _mix(u[0], u[1], u[2], u[3], b, l, d, w_sq_max)
+    return MotorCommand._make(w), (NO_SATURATION if s == _FREE else Saturation._make(s))

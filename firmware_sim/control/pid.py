@@ -9,15 +9,69 @@
   mass the firmware does not know);
 - output clamped to +-out_limit; reset().
 Time is an argument (dt_s), never a clock read.
+
+The step is written once, `pid_update(p, ..., xp=)` against an array namespace
+(firmware_sim.xp): PID.update is its scalar form (one vehicle, plain floats), the batch's
+PIDArrays.update (batch_cascade.py) calls it with numpy arrays, one element per vehicle.
 """
 from __future__ import annotations
 
 import math
 
+from firmware_sim.xp import scalar_form
+
+
+def derivative_filter(d_cutoff_hz, xp):
+    """(on, rc [s]) of the D path's first-order low-pass: on where d_cutoff_hz > 0."""
+    on = d_cutoff_hz > 0.0
+    return on, 1.0 / (6.283185307179586 * xp.where(on, d_cutoff_hz, 1.0))
+
+
+def pid_update(p, error, measured_rate, dt_s, reference_rate=0.0, saturation=0, *, xp):
+    """One step of p (a PID, or PIDArrays for N vehicles). error = setpoint - measurement;
+    measured_rate = d(measurement)/dt.
+
+    saturation: +1 if what this output drives is at its upper limit, -1 lower, 0 free.
+    Returns kp e + I + kd (reference_rate - measured_rate), clamped to +-out_limit.
+    """
+    # First-order low-pass on the measured rate (the derivative path only).
+    on = p._filtered
+    if xp.any(on) and p._has_rate:
+        rf = p._rate_filtered
+        rate = xp.where(on, rf + (dt_s / (p._rc + dt_s)) * (measured_rate - rf), measured_rate)
+    else:
+        rate = measured_rate
+        p._has_rate = True
+    p._rate_filtered = rate
+    p_d = p.kp * error + p.kd * (reference_rate - rate)
+    integral = p.integral
+    step = p.ki * error * dt_s           # 0 (or NaN) when ki = 0: neither up nor down
+    active = xp.abs(error) <= p.i_zone
+    # Anti-windup: never grow into a saturation (the mixer's or our own output limit),
+    # only out of it.
+    up = active & (step > 0.0) & (saturation <= 0)
+    down = active & (step < 0.0) & (saturation >= 0)
+    limited = p._out_limited
+    if limited:
+        trial = p_d + integral + step
+        up = up & (trial <= p.out_limit)
+        down = down & (trial >= -p.out_limit)
+    grown = integral + step
+    integral = p.integral = xp.where(up, xp.minimum(p.i_limit, grown),
+                                     xp.where(down, xp.maximum(-p.i_limit, grown), integral))
+    out = p_d + integral
+    if not limited:          # +-inf limits: the clamp and the test above are no-ops
+        return out
+    lim = p.out_limit
+    return xp.where(out > lim, lim, xp.where(out < -lim, -lim, out))
+
 
 class PID:
-    __slots__ = ("kp", "ki", "kd", "i_limit", "i_zone", "out_limit", "d_cutoff_hz",
-                 "integral", "_rate_filtered", "_has_rate")
+    __slots__ = ("kp", "ki", "kd", "i_limit", "i_zone", "out_limit", "_d_cutoff_hz",
+                 "_filtered", "_rc", "integral", "_rate_filtered", "_has_rate")
+    # One vehicle always runs the output-limit tests: an infinite limit passes every finite
+    # value, and a NaN trial still holds the integrator (as it always has).
+    _out_limited = True
 
     def __init__(self, kp: float, ki: float, kd: float, *, i_limit: float = math.inf,
                  out_limit: float = math.inf, d_cutoff_hz: float = 0.0, i_zone: float = math.inf):
@@ -28,6 +82,16 @@ class PID:
         self._rate_filtered = 0.0
         self._has_rate = False
 
+    @property
+    def d_cutoff_hz(self) -> float:
+        """Cutoff of the measured-rate low-pass [Hz]; 0 = no filter."""
+        return self._d_cutoff_hz
+
+    @d_cutoff_hz.setter
+    def d_cutoff_hz(self, value: float) -> None:
+        self._d_cutoff_hz = value
+        self._filtered, self._rc = _derivative_filter(value)
+
     def reset(self) -> None:
         self.integral = 0.0
         self._rate_filtered = 0.0
@@ -36,36 +100,7 @@ class PID:
     def set_gains(self, kp: float, ki: float, kd: float) -> None:
         self.kp, self.ki, self.kd = kp, ki, kd
 
-    def update(self, error: float, measured_rate: float, dt_s: float,
-               reference_rate: float = 0.0, saturation: int = 0) -> float:
-        """One step. error = setpoint - measurement; measured_rate = d(measurement)/dt.
+    update = scalar_form(pid_update, "PID.update")
 
-        saturation: +1 if what this output drives is at its upper limit, -1 lower, 0 free.
-        Returns kp e + I + kd (reference_rate - measured_rate), clamped to +-out_limit.
-        """
-        # First-order low-pass on the measured rate (the derivative path only).
-        if self.d_cutoff_hz > 0.0 and self._has_rate:
-            rc = 1.0 / (6.283185307179586 * self.d_cutoff_hz)
-            rate = self._rate_filtered = self._rate_filtered + (dt_s / (rc + dt_s)) * (
-                measured_rate - self._rate_filtered)
-        else:
-            rate = self._rate_filtered = measured_rate
-            self._has_rate = True
-        p_d = self.kp * error + self.kd * (reference_rate - rate)
-        ki = self.ki
-        if ki != 0.0 and -self.i_zone <= error <= self.i_zone:
-            step = ki * error * dt_s
-            # Anti-windup: never grow into a saturation (the mixer's or our own output
-            # limit), only out of it.
-            if step > 0.0:
-                if saturation <= 0 and p_d + self.integral + step <= self.out_limit:
-                    self.integral = min(self.i_limit, self.integral + step)
-            elif step < 0.0:
-                if saturation >= 0 and p_d + self.integral + step >= -self.out_limit:
-                    self.integral = max(-self.i_limit, self.integral + step)
-        out = p_d + self.integral
-        if out > self.out_limit:
-            return self.out_limit
-        if out < -self.out_limit:
-            return -self.out_limit
-        return out
+
+_derivative_filter = scalar_form(derivative_filter)

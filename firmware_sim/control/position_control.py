@@ -9,6 +9,10 @@ Departures from the printed equations (see ../shared/seed/NOTES.md):
 - the arcsin arguments are clamped, the tilt is limited by scaling the horizontal demand,
   and the vertical demand has priority over the horizontal one when thrust runs out;
 - the x'' term of eq. 45 is the reference-acceleration feed-forward (erratum 8).
+
+eq. 44 is written once, thrust_and_tilt_xp(..., xp) against an array namespace
+(firmware_sim.xp): thrust_and_tilt runs its scalar form, the batch (batch_cascade.py) its
+numpy form.
 """
 from __future__ import annotations
 
@@ -16,8 +20,42 @@ import math
 
 from firmware_sim.control.pid import PID
 from firmware_sim.types import AttitudeSetpoint, Estimate, PositionSetpoint, Saturation
+from firmware_sim.xp import scalar_form
 
 _isfinite = math.isfinite
+
+
+def thrust_and_tilt_xp(ax, ay, az, psi, mass_kg, g, max_thrust_n, tan_tilt_max, min_az_m_s2, xp):
+    """eq. 44 for one vehicle or N (firmware_sim.xp): desired accelerations [m/s^2; paper
+    frame] -> (U1 [N], phi, theta [rad], and the saturation flags of the x, y and z
+    demands); tan_tilt_max = tan of the tilt limit."""
+    fz = az + g                      # specific force needed along z
+    fz_max = max_thrust_n / mass_kg
+    hi, lo = fz > fz_max, fz < min_az_m_s2
+    sz = xp.where(hi, 1, xp.where(lo, -1, 0))
+    fz = xp.where(hi, fz_max, xp.where(lo, min_az_m_s2, fz))
+    h = xp.hypot(ax, ay)
+    h_max = fz * tan_tilt_max
+    room = xp.sqrt(xp.maximum(0.0, fz_max * fz_max - fz * fz))   # thrust left for tilting
+    h_max = xp.where(room < h_max, room, h_max)
+    over = h > h_max
+    sx = sy = xp.int_zeros(h)
+    if xp.any(over):                 # scale the horizontal demand down to the limit
+        k = h_max / xp.where(over, h, 1.0)
+        ax = xp.where(over, ax * k, ax)
+        ay = xp.where(over, ay * k, ay)
+        sx = xp.where(over, xp.where(ax > 0, 1, -1), 0)
+        sy = xp.where(over, xp.where(ay > 0, 1, -1), 0)
+    u1 = mass_kg * xp.sqrt(ax * ax + ay * ay + fz * fz)     # eq. 44, erratum 6
+    s_ps, c_ps = xp.sin(psi), xp.cos(psi)
+    arg = mass_kg * (s_ps * ax - c_ps * ay) / u1
+    phi = xp.asin(xp.where(arg > 1.0, 1.0, xp.where(arg < -1.0, -1.0, arg)))
+    arg = mass_kg * (c_ps * ax + s_ps * ay) / (u1 * xp.cos(phi))
+    theta = xp.asin(xp.where(arg > 1.0, 1.0, xp.where(arg < -1.0, -1.0, arg)))
+    return u1, phi, theta, sx, sy, sz
+
+
+_thrust_and_tilt = scalar_form(thrust_and_tilt_xp)
 
 
 def thrust_and_tilt(ax: float, ay: float, az: float, psi: float, mass_kg: float, g: float,
@@ -25,30 +63,8 @@ def thrust_and_tilt(ax: float, ay: float, az: float, psi: float, mass_kg: float,
                     ) -> tuple[float, float, float, int, int, int]:
     """eq. 44: desired accelerations [m/s^2; paper frame] -> (U1 [N], phi, theta [rad],
     and the saturation flags of the x, y and z demands)."""
-    sx = sy = sz = 0
-    fz = az + g                      # specific force needed along z
-    fz_max = max_thrust_n / mass_kg
-    if fz > fz_max:
-        fz, sz = fz_max, 1
-    elif fz < min_az_m_s2:
-        fz, sz = min_az_m_s2, -1
-    h = math.hypot(ax, ay)
-    h_max = fz * math.tan(tilt_max_rad)
-    room = math.sqrt(max(0.0, fz_max * fz_max - fz * fz))   # thrust left for tilting
-    if room < h_max:
-        h_max = room
-    if h > h_max:
-        k = h_max / h
-        ax, ay = ax * k, ay * k
-        sx = 1 if ax > 0 else -1
-        sy = 1 if ay > 0 else -1
-    u1 = mass_kg * math.sqrt(ax * ax + ay * ay + fz * fz)     # eq. 44, erratum 6
-    s_ps, c_ps = math.sin(psi), math.cos(psi)
-    arg = mass_kg * (s_ps * ax - c_ps * ay) / u1
-    phi = math.asin(1.0 if arg > 1.0 else (-1.0 if arg < -1.0 else arg))
-    arg = mass_kg * (c_ps * ax + s_ps * ay) / (u1 * math.cos(phi))
-    theta = math.asin(1.0 if arg > 1.0 else (-1.0 if arg < -1.0 else arg))
-    return u1, phi, theta, sx, sy, sz
+    return _thrust_and_tilt(ax, ay, az, psi, mass_kg, g, max_thrust_n, math.tan(tilt_max_rad),
+                            min_az_m_s2)
 
 
 class PositionController:
