@@ -1,13 +1,14 @@
 """The batch simulator: N vehicles at once in numpy (the public API for Monte Carlo runs and
 the gain tuner).
 
-The same model functions as the single vehicle (mavquad.model with xp=numpy: every state
-element is an array over vehicles) and the array form of the cascade
-(firmware_sim.batch_cascade), on the same schedule as mavquad.vehicle.Vehicle: physics
-every tick, the attitude and position groups of firmware_sim.rate_group on vehicle time,
-the 100 Hz log taken between control and physics like mavquad.sim's scheduler.  A batch
-vehicle follows its single-vehicle twin to rounding (tests/test_batch.py: 1e-9 relative
-over 10 s).
+The single vehicle's own functions, written once against an array namespace and called
+here with numpy arrays (every state element an array over vehicles): the model
+(mavquad.sim.model), the plant's rotor and ground rules (mavquad.sim.plant) and the
+cascade (firmware_sim.control.batch_cascade); on the same schedule as
+mavquad.sim.vehicle.Vehicle: physics every tick, the attitude and position groups of
+firmware_sim.rate_group on vehicle time, the 100 Hz log taken between control and physics
+like mavquad.sim's scheduler.  A batch vehicle follows its single-vehicle twin to the bit
+(tests/test_batch.py asserts 1e-9 relative over 10 s).
 
 Per vehicle: airframe (the plant's truth), every cascade parameter (gains, limits, the
 airframe the firmware believes), setpoint and start.  Common to the batch: the model
@@ -36,14 +37,14 @@ from firmware_sim.control.gains import PRESETS
 from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.params import ParamError, ParamStore
 from firmware_sim.rate_group import RateGroup, period_us, validate_rates
+from firmware_sim.xp import NUMPY
 
 from mavquad.experiments.batch_metrics import BatchStepMetrics, batch_step_metrics
 from mavquad.sim.model import MODELS, ModelConstants, rotor_inputs
-from mavquad.sim.plant import hover_state
+from mavquad.sim.plant import ground_contact, hover_state, rotor_speeds, stays_put
 from mavquad.experiments.step import DOFS, LOG_RATE_HZ
 
 DIVERGED_DISTANCE_M = 1e4       # as mavquad.sim: a run this far off is stopped
-_ZEROED_AT_TOUCHDOWN = [2, 3, 4, 5, 6, 7, 9, 10, 11]    # all but x, y and psi
 
 
 def batch_params(n: int, preset: str = "tuned", overrides: Mapping[str, object] | None = None
@@ -82,7 +83,8 @@ def _constants(afs: Sequence[Airframe]) -> ModelConstants:
 
 
 class BatchPlant:
-    """mavquad.plant.Plant for N vehicles (rotors clipped, optional lag, ground, wind)."""
+    """mavquad.plant.Plant for N vehicles (rotors clipped, optional lag, ground, wind): the
+    plant's own rotor_speeds, stays_put and ground_contact with xp=numpy."""
 
     def __init__(self, airframes: Sequence[Airframe], model: str = "full",
                  wind_xyz_m_s=(0.0, 0.0, 0.0), dt_s: float = 1e-3):
@@ -113,44 +115,33 @@ class BatchPlant:
                           else np.broadcast_to(np.asarray(on_ground, dtype=bool), (self.n,)).copy())
         w = np.where(self.on_ground, 0.0, np.sqrt(self.hover_w_sq))
         self.rotor_w = (w, w, w, w)
-        self._target = self.rotor_w
+        self._cmd = None
         self._new_command = False
         self.inputs = rotor_inputs(*self.rotor_w, self.c)
 
     def set_command(self, cmd) -> None:
-        """Plant._rotors: NaN/negative -> 0, above the limit -> the limit, then sqrt."""
-        w_sq_max = self.w_sq_max
-        target = []
-        for q in cmd:
-            q = np.where(q > 0.0, q, 0.0)
-            q = np.where(q > w_sq_max, w_sq_max, q)
-            target.append(np.sqrt(q))
-        self._target = tuple(target)
+        """The motor command (w1..w4 squared, arrays over vehicles), held until the next."""
+        self._cmd = tuple(cmd)
         self._new_command = True
 
     def step(self) -> None:
-        """Plant.step for every vehicle."""
-        if self.any_lag:
-            a = self.lag_a
-            self.rotor_w = tuple(np.where(self.lagged, t + (w - t) * a, t)
-                                 for t, w in zip(self._target, self.rotor_w))
-            self.inputs = rotor_inputs(*self.rotor_w, self.c)
-        elif self._new_command:   # ideal rotors: speeds, hence inputs, change with the command
-            self.rotor_w = self._target
+        """Plant.step for every vehicle (the same rotor and ground functions, xp=numpy)."""
+        if self._cmd is not None and (self.any_lag or self._new_command):
+            # ideal rotors: speeds, hence inputs, change with the command only
+            self.rotor_w = rotor_speeds(self._cmd, self.rotor_w, self.w_sq_max, self.lag_a,
+                                        self.lagged, NUMPY)
             self.inputs = rotor_inputs(*self.rotor_w, self.c)
         self._new_command = False
         u, s = self.inputs, self.state
         grounded = None
         if self.on_ground.any():
-            grounded = self.on_ground & (u[0] <= self.weight_n)   # resting: stays put
+            grounded = self.on_ground & stays_put(u[0], self.weight_n)   # resting: stays put
             self.on_ground = grounded
         new = rk4_stacked(self.deriv, s, self.dt_s, u, self.c, self.wind, np)
-        below = new[2] <= 0.0
-        if below.any():
-            touch = below & (new[5] <= 0.0)        # touchdown: level, at rest, on z = 0
+        if (new[2] <= 0.0).any():      # else ground_contact changes nothing
+            rows, touch = ground_contact(new, NUMPY)
+            new = np.array(rows)
             self.on_ground = self.on_ground | touch
-            new[np.ix_(_ZEROED_AT_TOUCHDOWN, touch)] = 0.0
-            new[2, below] = 0.0
         if grounded is not None:
             new[:, grounded] = s[:, grounded]
         self.state = new

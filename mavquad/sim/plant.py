@@ -12,6 +12,10 @@
 - Wind: a constant air-mass velocity plus seeded turbulence (an Ornstein-Uhlenbeck process
   per axis), acting through the drag K_D of eq. 13; the simplified model has no drag, so no
   wind.
+
+The rotor and ground rules are written once (rotor_speeds, stays_put, ground_contact)
+against an array namespace (firmware_sim.xp): Plant runs their scalar form for one
+vehicle, mavquad.sim.batch.BatchPlant their numpy form for N.
 """
 from __future__ import annotations
 
@@ -22,6 +26,7 @@ import numpy as np
 
 from firmware_sim.airframe import GRAVITY_M_S2, TABLE_3_1, Airframe
 from firmware_sim.types import Estimate, MotorCommand
+from firmware_sim.xp import scalar_form
 
 from mavquad.sim.model import MODELS, constants_from_airframe, rk4_step, rotor_inputs
 
@@ -47,6 +52,37 @@ class PlantConfig:
 def hover_state(x_m: float = 0.0, y_m: float = 0.0, z_m: float = 10.0, psi_rad: float = 0.0) -> tuple:
     """At rest, level, at the given position [paper frame]."""
     return (x_m, y_m, z_m, 0.0, 0.0, 0.0, 0.0, 0.0, psi_rad, 0.0, 0.0, 0.0)
+
+
+def rotor_speeds(cmd, w_prev, w_sq_max, lag_a, lagged, xp):
+    """The rotor speeds after one step [rad/s]: each commanded w^2 clipped to [0, w_sq_max]
+    (NaN and negative count as 0) and reached at once, or, where `lagged`, through the
+    first-order lag from w_prev (lag_a = exp(-dt / tau): the exact solution over the step)."""
+    target = [xp.sqrt(xp.where(q > 0.0, xp.where(q > w_sq_max, w_sq_max, q), 0.0)) for q in cmd]
+    if not xp.any(lagged):
+        return tuple(target)
+    return tuple([xp.where(lagged, t + (w - t) * lag_a, t) for t, w in zip(target, w_prev)])
+
+
+def stays_put(thrust_n, weight_n):
+    """A vehicle resting on the ground lifts off only when the thrust exceeds its weight."""
+    return thrust_n <= weight_n
+
+
+def ground_contact(s, xp):
+    """The ground after an integration step: at or below z = 0 a vehicle is put on it, and
+    one that was descending touches down: at rest and level (x, y, psi kept).
+    s: the 12 state elements; returns (state, touched down)."""
+    below = s[2] <= 0.0
+    touch = below & (s[5] <= 0.0)
+    z = xp.where(below, 0.0, s[2])
+    vx, vy, vz, ph, th = (xp.where(touch, 0.0, v) for v in (s[3], s[4], s[5], s[6], s[7]))
+    wx, wy, wz = (xp.where(touch, 0.0, v) for v in (s[9], s[10], s[11]))
+    return (s[0], s[1], z, vx, vy, vz, ph, th, s[8], wx, wy, wz), touch
+
+
+_rotor_speeds = scalar_form(rotor_speeds)
+_ground_contact = scalar_form(ground_contact)
 
 
 class Plant:
@@ -100,45 +136,27 @@ class Plant:
             t[i] = a * t[i] + k * float(n[i])
         return (wx + t[0], wy + t[1], wz + t[2])
 
-    def _rotors(self, cmd: MotorCommand, dt_s: float) -> tuple:
-        w_sq_max = self.w_sq_max
-        target = []
-        for q in cmd:
-            if not q > 0.0:            # NaN, negative or zero
-                q = 0.0
-            elif q > w_sq_max:
-                q = w_sq_max
-            target.append(math.sqrt(q))
-        tau = self.airframe.motor_tau_s
-        if tau <= 0.0:
-            return tuple(target)
-        a = math.exp(-dt_s / tau)
-        return tuple([t + (w - t) * a for t, w in zip(target, self.rotor_w)])
-
     def step(self, cmd: MotorCommand, dt_s: float) -> None:
         """Advance by dt_s with the motor command held."""
         c = self.constants
-        if cmd is not self._last_cmd or self.airframe.motor_tau_s > 0.0:
+        tau = self.airframe.motor_tau_s
+        if cmd is not self._last_cmd or tau > 0.0:
             # Ideal motors reach a held command at once: recompute only when it changes
             # (the attitude loop runs at 400 Hz, the physics at 1 kHz).
-            self.rotor_w = self._rotors(cmd, dt_s)
+            lagged = tau > 0.0
+            self.rotor_w = _rotor_speeds(cmd, self.rotor_w, self.w_sq_max,
+                                         math.exp(-dt_s / tau) if lagged else 0.0, lagged)
             self.inputs = rotor_inputs(*self.rotor_w, c)
             self._last_cmd = cmd
         u = self.inputs
         wind = self._wind(dt_s)
-        s = self.state
-        if self.on_ground:
-            # Resting on the ground: lifts off only when the thrust exceeds the weight.
-            if u[0] <= c.mass_kg * c.g:
+        if self.on_ground:       # resting on the ground
+            if stays_put(u[0], c.mass_kg * c.g):
                 return
             self.on_ground = False
-        s = rk4_step(self._deriv, s, dt_s, u, c, wind, math)
-        if s[2] <= 0.0:
-            if s[5] <= 0.0:      # touchdown: the legs stop it, it sits level
-                s = (s[0], s[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s[8], 0.0, 0.0, 0.0)
-                self.on_ground = True
-            else:
-                s = s[:2] + (0.0,) + s[3:]
+        s = rk4_step(self._deriv, self.state, dt_s, u, c, wind, math)
+        if s[2] <= 0.0:          # at or below the ground (else ground_contact changes nothing)
+            s, self.on_ground = _ground_contact(s)
         self.state = s
 
     def estimate(self) -> Estimate:
