@@ -15,15 +15,14 @@ not taken (divide by `xp.where(c, x, 1.0)`, clamp before asin).
   own source with the `xp` parameter removed: `xp.where(c, a, b)` becomes `(a if c else b)`,
   minimum/maximum conditional expressions, `xp.any(m)` just `m`, `xp.int_zeros(x)` 0, any
   other `xp.name` the SCALAR function bound as the module global `_xp_name`.  No function
-  call per branch in the 1 kHz loop; tracebacks point at fn's lines; the generated code is
-  the result's `scalar_source` (print(PID.update.scalar_source)).
+  call per branch in the 1 kHz loop; tracebacks point at fn's lines; scalar_source(f)
+  shows the generated code (print(scalar_source(PID.update))).
 """
 from __future__ import annotations
 
 import ast
-import inspect
+import linecache
 import math
-import textwrap
 from types import SimpleNamespace
 
 import numpy as np
@@ -67,6 +66,16 @@ NUMPY = SimpleNamespace(
 _INLINED = {"where": 3, "minimum": 2, "maximum": 2, "any": 1, "int_zeros": 1}   # arity
 
 
+def _located(new, old):
+    """new (built here, around subtrees of the source) with old's position where it has none."""
+    if "lineno" not in new._attributes or hasattr(new, "lineno"):
+        return new
+    ast.copy_location(new, old)
+    for child in ast.iter_child_nodes(new):
+        _located(child, old)
+    return new
+
+
 class _Inline(ast.NodeTransformer):
     """Rewrites xp.* for SCALAR (see the module docstring)."""
 
@@ -97,14 +106,16 @@ class _Inline(ast.NodeTransformer):
         if len(args) != _INLINED[f.attr]:
             raise TypeError(f"xp.{f.attr} takes {_INLINED[f.attr]} arguments")
         if f.attr == "where":
-            return ast.IfExp(args[0], args[1], args[2])
-        if f.attr == "minimum":
-            return self._pick(args[0], args[1], ast.Lt())
-        if f.attr == "maximum":
-            return self._pick(args[0], args[1], ast.Gt())
-        if f.attr == "any":
+            new = ast.IfExp(args[0], args[1], args[2])
+        elif f.attr == "minimum":
+            new = self._pick(args[0], args[1], ast.Lt())
+        elif f.attr == "maximum":
+            new = self._pick(args[0], args[1], ast.Gt())
+        elif f.attr == "any":
             return args[0]
-        return ast.Constant(0)          # int_zeros
+        else:                           # int_zeros
+            new = ast.Constant(0)
+        return _located(new, node)
 
     def visit_Attribute(self, node):
         if isinstance(node.value, ast.Name) and node.value.id == "xp":
@@ -140,30 +151,56 @@ def _drop_xp(args: ast.arguments) -> None:
     del args.kw_defaults[i]
 
 
+_definitions: dict[str, dict] = {}     # file -> its top-level defs not yet rewritten
+
+
+def _definition(code) -> ast.FunctionDef:
+    """The def of code's function: its file is parsed once for all the file's formulas,
+    and each node is rewritten once (a second request parses again)."""
+    key = (code.co_name, code.co_firstlineno)
+    defs = _definitions.get(code.co_filename)
+    if defs is None or key not in defs:
+        tree = ast.parse("".join(linecache.getlines(code.co_filename)), code.co_filename)
+        defs = _definitions[code.co_filename] = {
+            (node.name, min([node.lineno] + [d.lineno for d in node.decorator_list])): node
+            for node in tree.body if isinstance(node, ast.FunctionDef)}
+    if key not in defs:
+        raise ValueError(f"no source for {code.co_name} in {code.co_filename}")
+    return defs.pop(key)
+
+
+def _scalar_tree(fn):
+    """fn's definition, parsed from its module's source, rewritten for SCALAR."""
+    if fn.__code__.co_freevars:
+        raise TypeError("scalar_form needs a module-level function")
+    fdef = _definition(fn.__code__)
+    fdef.decorator_list = []
+    _drop_xp(fdef.args)
+    inline = _Inline()
+    fdef.body = [inline.visit(stmt) for stmt in fdef.body]
+    return fdef, inline.used
+
+
 def scalar_form(fn, name: str | None = None):
     """fn(..., xp) as a function of the other parameters for one vehicle (see above).
 
     fn must be a module-level function; its module's globals are shared (the `_xp_*`
     names are added to them).  `name` renames the result ("PID.update" for a method)."""
-    if fn.__code__.co_freevars:
-        raise TypeError("scalar_form needs a module-level function")
-    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
-    fdef = tree.body[0]
-    fdef.decorator_list = []
-    _drop_xp(fdef.args)
-    inline = _Inline()
-    fdef.body = [inline.visit(stmt) for stmt in fdef.body]
-    ast.fix_missing_locations(tree)
-    ast.increment_lineno(tree, fn.__code__.co_firstlineno - 1)
+    fdef, used = _scalar_tree(fn)
     glb = fn.__globals__
-    for attr in inline.used:
+    for attr in used:
         value = getattr(SCALAR, attr) if attr else SCALAR
         if glb.setdefault(f"_xp_{attr}", value) is not value:
             raise NameError(f"_xp_{attr} is taken in {fn.__module__}")
     scope: dict = {}
-    exec(compile(tree, fn.__code__.co_filename, "exec"), glb, scope)
+    exec(compile(ast.Module([fdef], []), fn.__code__.co_filename, "exec"), glb, scope)
     out = scope[fdef.name]
-    out.scalar_source = ast.unparse(fdef)      # what runs, for the curious
+    out.xp_formula = fn
     if name is not None:
         out.__name__, out.__qualname__ = name.rpartition(".")[2], name
     return out
+
+
+def scalar_source(f) -> str:
+    """The code scalar_form generates (f: the formula or its scalar form), for reading."""
+    return ast.unparse(_scalar_tree(getattr(f, "xp_formula", f))[0])
