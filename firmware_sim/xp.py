@@ -56,8 +56,13 @@ def _libm(fn):
     return elementwise
 
 
+def _any(mask):
+    """np.any at half its cost (ndarray.any skips numpy's dispatch)."""
+    return mask.any() if isinstance(mask, np.ndarray) else bool(np.any(mask))
+
+
 NUMPY = SimpleNamespace(
-    name="numpy", where=np.where, minimum=np.minimum, maximum=np.maximum, any=np.any,
+    name="numpy", where=np.where, minimum=np.minimum, maximum=np.maximum, any=_any,
     abs=np.abs, sqrt=np.sqrt, exp=np.exp, sin=np.sin, cos=np.cos, tan=np.tan,
     asin=_libm(math.asin), hypot=_libm(math.hypot),
     int_zeros=lambda like: np.zeros(np.shape(like), dtype=int))
