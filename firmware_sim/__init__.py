@@ -3,6 +3,7 @@ and writes motor commands and MAVLink messages; it imports nothing from `mavquad
 
 Packages, each importing only those listed before it (and the top-level modules):
 - (top level)  types, frames (the one frame conversion), params (the one table), airframe,
+               xp (array namespaces: one formula for one vehicle and for a batch),
                rate_group, firmware (the scheduler of the cascade), autopilot (the facade)
 - control/     the paper's cascade: PID, position loop, attitude loop, mixer, gains
 - nav/         trajectory generator, mission store and interpreter, geofence, rally points
