@@ -45,20 +45,23 @@ def pid_update(p, error, measured_rate, dt_s, reference_rate=0.0, saturation=0, 
     p._rate_filtered = rate
     p_d = p.kp * error + p.kd * (reference_rate - rate)
     integral = p.integral
-    step = p.ki * error * dt_s           # 0 (or NaN) when ki = 0: neither up nor down
     active = xp.abs(error) <= p.i_zone
-    # Anti-windup: never grow into a saturation (the mixer's or our own output limit),
-    # only out of it.
-    up = active & (step > 0.0) & (saturation <= 0)
-    down = active & (step < 0.0) & (saturation >= 0)
     limited = p._out_limited
-    if limited:
-        trial = p_d + integral + step
-        up = up & (trial <= p.out_limit)
-        down = down & (trial >= -p.out_limit)
-    grown = integral + step
-    integral = p.integral = xp.where(up, xp.minimum(p.i_limit, grown),
-                                     xp.where(down, xp.maximum(-p.i_limit, grown), integral))
+    if xp.any(active):
+        step = p.ki * error * dt_s       # 0 (or NaN) when ki = 0: neither up nor down
+        # Anti-windup: never grow into a saturation (the mixer's or our own output
+        # limit), only out of it.
+        if limited:
+            trial = p_d + integral + step
+            room_up, room_down = trial <= p.out_limit, trial >= -p.out_limit
+        else:                # +-inf limits (a batch's default): the test is skipped
+            room_up = room_down = True
+        grown = integral + step
+        integral = p.integral = xp.where(active, xp.where(
+            step > 0.0,
+            xp.where((saturation <= 0) & room_up, xp.minimum(p.i_limit, grown), integral),
+            xp.where((step < 0.0) & (saturation >= 0) & room_down,
+                     xp.maximum(-p.i_limit, grown), integral)), integral)
     out = p_d + integral
     if not limited:          # +-inf limits: the clamp and the test above are no-ops
         return out
