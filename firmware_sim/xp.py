@@ -57,8 +57,8 @@ def _libm(fn):
 
 
 def _any(mask):
-    """np.any at half its cost (ndarray.any skips numpy's dispatch)."""
-    return mask.any() if isinstance(mask, np.ndarray) else bool(np.any(mask))
+    """np.any for an array or a bool, at a fraction of its cost (no numpy dispatch)."""
+    return mask.any() if isinstance(mask, np.ndarray) else bool(mask)
 
 
 NUMPY = SimpleNamespace(

@@ -6,7 +6,8 @@ The formulas are not re-typed here: each is written once against an array namesp
   - thrust_and_tilt    = position_control.thrust_and_tilt_xp    (eq. 44, erratum 6)
   - euler_rates        = attitude_control.euler_rates_xp        (eq. 35)
   - mix                = mixer.mix_saturated                    (eq. 41 + saturation strategy)
-  - BatchCascade       <- cascade.Cascade   (eq. 45 -> 44, eq. 46 -> 47 -> 41: the wiring)
+  - BatchCascade       <- cascade.Cascade   (eq. 45 -> 44, eq. 46 -> 47 -> 41: the wiring;
+                          its parameters through cascade.pid_parameters, mixer_constants)
 Every branch of the scalar code is an `xp.where`, so a batch vehicle follows the scalar
 vehicle to the bit (tests/test_batch_cascade.py binds each pair with hypothesis; the whole
 trajectory is bound by tests/test_batch.py).  For one vehicle numpy's per-call cost would
@@ -27,7 +28,8 @@ import numpy as np
 
 from firmware_sim.airframe import GRAVITY_M_S2
 from firmware_sim.control.attitude_control import euler_rates_xp
-from firmware_sim.control.cascade import MIN_VERTICAL_ACCEL_FRACTION
+from firmware_sim.control.cascade import (MIN_VERTICAL_ACCEL_FRACTION, mixer_constants,
+                                          pid_parameters)
 from firmware_sim.control.gains import AXES
 from firmware_sim.control.mixer import mix_saturated
 from firmware_sim.control.pid import derivative_filter, pid_update
@@ -54,7 +56,9 @@ class PIDArrays:
     def set_cutoff(self, d_cutoff_hz) -> None:
         self.d_cutoff_hz = np.broadcast_to(np.asarray(d_cutoff_hz, dtype=float), (self.n,))
         with np.errstate(over="ignore"):
-            self._filtered, self._rc = derivative_filter(self.d_cutoff_hz, NUMPY)
+            on, self._rc = derivative_filter(self.d_cutoff_hz, NUMPY)
+        # all or none filtered (the usual case): a plain bool, tested for free
+        self._filtered = bool(on[0]) if on.all() or not on.any() else on
 
     def reset(self) -> None:
         self.integral = np.zeros(self.n)
@@ -101,33 +105,17 @@ class BatchCascade:
         self.reset()
 
     def configure(self, params: Mapping[str, object]) -> None:
-        """cascade.Cascade.configure, parameter for parameter."""
+        """cascade.Cascade.configure: the same parameter names and mixer constants."""
         n = self.n
         col = lambda name: _column(params, name, n)   # noqa: E731
         for axis, pid in self.pids.items():
-            pre = f"{'PSC' if axis in ('X', 'Y', 'Z') else 'ATC'}_{axis}_"
-            pid.kp, pid.ki, pid.kd = col(pre + "P"), col(pre + "I"), col(pre + "D")
-        for axis in ("X", "Y"):
-            self.pids[axis].i_limit = col("PSC_XY_IMAX")
-            self.pids[axis].set_cutoff(col("PSC_D_FLT_HZ"))
-        for axis in ("X", "Y", "Z"):
-            self.pids[axis].i_zone = col("PSC_I_ZONE")
-        self.pids["Z"].i_limit = col("PSC_Z_IMAX")
-        self.pids["Z"].set_cutoff(col("PSC_D_FLT_HZ"))
-        for axis in ("RLL", "PIT", "YAW"):
-            self.pids[axis].i_limit = col("ATC_IMAX")
-            self.pids[axis].set_cutoff(col("ATC_D_FLT_HZ"))
-            self.pids[axis].i_zone = col("ATC_I_ZONE")
-        mass = col("FRAME_MASS")
-        unity = col("CTRL_MIX_UNITY") != 0
-        one = np.ones(n)
-        self.mix_b = np.where(unity, one, col("FRAME_B"))   # eq. 49 when unity
-        self.mix_l = np.where(unity, one, col("FRAME_L"))
-        self.mix_d = np.where(unity, one, col("FRAME_D"))
-        tw = col("MOT_TW_RATIO")
-        self.w_sq_max = tw * mass * GRAVITY_M_S2 / (4.0 * col("FRAME_B"))
-        self.max_thrust_n = 4.0 * self.mix_b * self.w_sq_max
-        self.mass_kg = mass
+            names = pid_parameters(axis)
+            pid.kp, pid.ki, pid.kd = col(names["kp"]), col(names["ki"]), col(names["kd"])
+            pid.i_limit, pid.i_zone = col(names["i_limit"]), col(names["i_zone"])
+            pid.set_cutoff(col(names["d_cutoff_hz"]))
+        (self.mix_b, self.mix_l, self.mix_d, self.w_sq_max,
+         self.max_thrust_n) = mixer_constants(col, NUMPY)
+        self.mass_kg = col("FRAME_MASS")
         # math.tan(math.radians(x)) per distinct value, exactly as the scalar loop has it
         self.tan_tilt_max = np.array([math.tan(math.radians(v)) for v in col("ANGLE_MAX_DEG")])
         self.min_az_m_s2 = MIN_VERTICAL_ACCEL_FRACTION * GRAVITY_M_S2

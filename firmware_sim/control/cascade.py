@@ -2,7 +2,9 @@
 (eq. 46-47) -> mixer (eq. 41), configured from the parameter table.
 
 A parameter change reconfigures it at once (gains keep their integrators); the loop-rate
-parameters are read by the firmware's scheduler at start.
+parameters are read by the firmware's scheduler at start.  Which parameter sets what
+(pid_parameters) and the mixer's constants (mixer_constants, against xp) are written once
+for this and for batch_cascade.BatchCascade.
 """
 from __future__ import annotations
 
@@ -16,8 +18,30 @@ from firmware_sim.control.pid import PID
 from firmware_sim.control.position_control import PositionController
 from firmware_sim.types import (NO_SATURATION, AttitudeSetpoint, Estimate, MotorCommand, PositionSetpoint,
                     Saturation, VirtualInputs)
+from firmware_sim.xp import SCALAR
 
 MIN_VERTICAL_ACCEL_FRACTION = 0.2   # keep at least 0.2 g of thrust: never command free fall
+
+
+def pid_parameters(axis: str) -> dict[str, str]:
+    """The parameter behind each setting of one axis's PID (X, Y, Z: eq. 45; RLL, PIT,
+    YAW: eq. 46)."""
+    pre = "PSC" if axis in ("X", "Y", "Z") else "ATC"
+    i_limit = {"X": "PSC_XY_IMAX", "Y": "PSC_XY_IMAX", "Z": "PSC_Z_IMAX"}.get(axis, "ATC_IMAX")
+    return {"kp": f"{pre}_{axis}_P", "ki": f"{pre}_{axis}_I", "kd": f"{pre}_{axis}_D",
+            "i_limit": i_limit, "i_zone": f"{pre}_I_ZONE", "d_cutoff_hz": f"{pre}_D_FLT_HZ"}
+
+
+def mixer_constants(get, xp):
+    """(b, l, d of the mixer, w_sq_max, max_thrust_n) from the parameters (get(name): a
+    float, or an array for a batch): eq. 49's pseudo units l = b = d = 1 with
+    CTRL_MIX_UNITY, the motor limit from the thrust-to-weight ratio the firmware believes
+    (real units), the maximum thrust in the mixer's units."""
+    unity = get("CTRL_MIX_UNITY") != 0
+    frame_b = get("FRAME_B")
+    mix_b, mix_l, mix_d = (xp.where(unity, 1.0, v) for v in (frame_b, get("FRAME_L"), get("FRAME_D")))
+    w_sq_max = get("MOT_TW_RATIO") * get("FRAME_MASS") * GRAVITY_M_S2 / (4.0 * frame_b)
+    return mix_b, mix_l, mix_d, w_sq_max, 4.0 * mix_b * w_sq_max
 
 
 class Cascade:
@@ -37,29 +61,14 @@ class Cascade:
     def configure(self) -> None:
         """(Re)read every parameter the cascade uses."""
         p = self.params
-        pos_prefix = {"X": "PSC", "Y": "PSC", "Z": "PSC", "RLL": "ATC", "PIT": "ATC", "YAW": "ATC"}
         for axis, pid in self._pids.items():
-            pre = f"{pos_prefix[axis]}_{axis}_"
-            pid.set_gains(p[pre + "P"], p[pre + "I"], p[pre + "D"])
-        for axis in ("X", "Y"):
-            self._pids[axis].i_limit = p["PSC_XY_IMAX"]
-            self._pids[axis].d_cutoff_hz = p["PSC_D_FLT_HZ"]
-        for axis in ("X", "Y", "Z"):
-            self._pids[axis].i_zone = p["PSC_I_ZONE"]
-        self._pids["Z"].i_limit = p["PSC_Z_IMAX"]
-        self._pids["Z"].d_cutoff_hz = p["PSC_D_FLT_HZ"]
-        for axis in ("RLL", "PIT", "YAW"):
-            self._pids[axis].i_limit = p["ATC_IMAX"]
-            self._pids[axis].d_cutoff_hz = p["ATC_D_FLT_HZ"]
-            self._pids[axis].i_zone = p["ATC_I_ZONE"]
+            names = pid_parameters(axis)
+            pid.set_gains(p[names["kp"]], p[names["ki"]], p[names["kd"]])
+            pid.i_limit, pid.i_zone = p[names["i_limit"]], p[names["i_zone"]]
+            pid.d_cutoff_hz = p[names["d_cutoff_hz"]]
         mass = p["FRAME_MASS"]
-        if p["CTRL_MIX_UNITY"]:       # eq. 49: pseudo units, l = b = d = 1
-            self.mix_b = self.mix_l = self.mix_d = 1.0
-        else:
-            self.mix_b, self.mix_l, self.mix_d = p["FRAME_B"], p["FRAME_L"], p["FRAME_D"]
-        # Motor limit from the thrust-to-weight ratio the firmware believes (real units).
-        self.w_sq_max = p["MOT_TW_RATIO"] * mass * GRAVITY_M_S2 / (4.0 * p["FRAME_B"])
-        self.max_thrust_n = 4.0 * self.mix_b * self.w_sq_max      # in the mixer's units
+        (self.mix_b, self.mix_l, self.mix_d, self.w_sq_max,
+         self.max_thrust_n) = mixer_constants(p.__getitem__, SCALAR)
         self.hover_thrust_n = self.max_thrust_n / p["MOT_TW_RATIO"]
         pc = self.position
         pc.mass_kg, pc.max_thrust_n = mass, self.max_thrust_n

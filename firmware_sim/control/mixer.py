@@ -84,11 +84,12 @@ def mix_saturated(u1, u2, u3, u4, b, l, d, w_sq_max, xp):
         s1 = xp.where(c_lo, xp.where(c < -lo - tol, -1, 0), s1)
         c = xp.where(c_lo, -lo, c)
     w1, w2, w3, w4 = c + p1, c + p2, c + p3, c + p4
-    # Only rounding can leave the range here (a NaN stays NaN: the plant stops that rotor).
-    w1 = xp.where(w1 < 0.0, 0.0, xp.where(w1 > w_sq_max, w_sq_max, w1))
-    w2 = xp.where(w2 < 0.0, 0.0, xp.where(w2 > w_sq_max, w_sq_max, w2))
-    w3 = xp.where(w3 < 0.0, 0.0, xp.where(w3 > w_sq_max, w_sq_max, w3))
-    w4 = xp.where(w4 < 0.0, 0.0, xp.where(w4 > w_sq_max, w_sq_max, w4))
+    # Only rounding can leave the range here.  (w first: max(w, 0.0) keeps a NaN, which
+    # the plant counts as a stopped rotor.)
+    w1 = xp.minimum(xp.maximum(w1, 0.0), w_sq_max)
+    w2 = xp.minimum(xp.maximum(w2, 0.0), w_sq_max)
+    w3 = xp.minimum(xp.maximum(w3, 0.0), w_sq_max)
+    w4 = xp.minimum(xp.maximum(w4, 0.0), w_sq_max)
     return (w1, w2, w3, w4), (s1, s2, s3, s4)
 
 
