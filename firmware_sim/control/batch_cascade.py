@@ -8,9 +8,9 @@ The formulas are not re-typed here: each is written once against an array namesp
   - mix                = mixer.mix_saturated                    (eq. 41 + saturation strategy)
   - BatchCascade       <- cascade.Cascade   (eq. 45 -> 44, eq. 46 -> 47 -> 41: the wiring;
                           its parameters through cascade.pid_parameters, mixer_constants)
-Every branch of the scalar code is an `xp.where`, so a batch vehicle follows the scalar
-vehicle to the bit (tests/test_batch_cascade.py binds each pair with hypothesis; the whole
-trajectory is bound by tests/test_batch.py).  For one vehicle numpy's per-call cost would
+Every branch is an `xp.where` (a conditional expression in the scalar form), so a batch
+vehicle follows the scalar vehicle to the bit (tests/test_batch_cascade.py binds each pair
+with hypothesis; the whole trajectory is bound by tests/test_batch.py).  For one vehicle numpy's per-call cost would
 dominate, so the real-time loop runs the scalar form of the same functions (plain floats).
 
 Limits of the array form (checked, ValueError otherwise): every vehicle tracks a finite
