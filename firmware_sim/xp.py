@@ -10,7 +10,9 @@ not taken (divide by `xp.where(c, x, 1.0)`, clamp before asin).
 
 - NUMPY: numpy, except asin and hypot, which call libm per element: numpy's SIMD loops
   differ from libm's in the last bit, and a batch vehicle follows its scalar twin to the bit.
-- SCALAR: `math` and plain conditionals; minimum/maximum are the builtins min/max of two.
+- SCALAR: `math` and plain conditionals; minimum/maximum are the builtins min/max of two
+  (with a NaN argument they need not return NaN, numpy's do: the formulas are bound to
+  their numpy form for finite inputs, which is all the cascade gives them).
 - scalar_form(fn): fn for SCALAR at hand-written speed, generated once at import from fn's
   own source with the `xp` parameter removed: `xp.where(c, a, b)` becomes `(a if c else b)`,
   minimum/maximum conditional expressions, `xp.any(m)` just `m`, `xp.int_zeros(x)` 0, any
