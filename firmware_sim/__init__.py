@@ -3,7 +3,10 @@ and writes motor commands and MAVLink messages; it imports nothing from `mavquad
 
 Packages, each importing only those listed before it (and the top-level modules):
 - (top level)  types, frames (the one frame conversion), params (the one table), airframe,
-               rate_group, firmware (the scheduler of the cascade), autopilot (the facade)
+               rate_group, firmware (the scheduler of the cascade; FlightController, what
+               a host steps), autopilot (the facade a host builds in one line: firmware +
+               commander + mavlink endpoint behind update/handle/poll; the one top-level
+               module that imports the packages below)
 - control/     the paper's cascade: PID, position loop, attitude loop, mixer, gains
 - nav/         trajectory generator, mission store and interpreter, geofence, rally points
 - modes/       one class per flight mode, its context, the registry per profile

@@ -5,6 +5,10 @@ it runs the position group (POS_RATE_HZ) and the attitude group (ATT_RATE_HZ) wh
 returns the motor command (held between attitude runs, as an ESC holds its last command).
 The setpoint source (a fixed step for `mavquad sim`, the commander for `mavquad run`)
 is asked at the position rate what to track.
+
+FlightController is what a host steps on the physics tick: a bare Firmware (with a
+FixedSetpoint, `mavquad sim` and the paper's experiments) or the whole Autopilot
+(autopilot.py: firmware + commander + MAVLink, `mavquad run`).
 """
 from __future__ import annotations
 
@@ -21,6 +25,22 @@ MOTORS_OFF = MotorCommand(0.0, 0.0, 0.0, 0.0)
 class SetpointSource(Protocol):
     def update(self, sample: SensorSample, t_us: int) -> PositionSetpoint | AttitudeSetpoint | None:
         """What to track now; None = disarmed (motors stopped, integrators reset)."""
+
+
+class FlightController(Protocol):
+    """What a host steps each physics tick (mavquad.sim.vehicle.Vehicle)."""
+
+    @property
+    def next_due_us(self) -> int:
+        """The next vehicle time [us] at which update() has work (before it, update()
+        would return the held command)."""
+
+    @property
+    def motor_command(self) -> MotorCommand:
+        """The command last returned (motors off before the first update)."""
+
+    def update(self, sample: SensorSample, t_us: int) -> MotorCommand:
+        """The sensor sample at t_us in, rotor speeds squared [(rad/s)^2] out."""
 
 
 class FixedSetpoint:

@@ -234,7 +234,7 @@ def test_set_home():
     assert [p for m, p in out if m.get_type() == "HOME_POSITION"] == [None]   # to everyone
     assert rig.commander.calls[-1] == ("set_home", pytest.approx(47.4), pytest.approx(8.55), 500.0)
     rig.commander.pos = (10.0, 0.0, -2.0)
-    rig.cmd(179, 1)                                # current position (fake has no set_home_current)
+    rig.cmd(179, 1)                                # current position (the fake: set_home there)
     _, lat, lon, alt = rig.commander.calls[-1]
     assert (lat, lon, alt) == pytest.approx(frames.global_from_ned(10.0, 0.0, -2.0, *HOME))
     out = rig.cmd(179, 0, 0, 0, 0, NAN, 8.55, 500.0)

@@ -9,6 +9,8 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim.commander.api import MODES, VehicleStatus
 from firmware_sim.mavlink import MAVLINK_PARAMS, MavlinkEndpoint
+from firmware_sim.mavlink.telemetry import global_position
+from firmware_sim.nav.mission import MissionStore
 from firmware_sim.params import PARAM_TYPE_FLOAT, PARAM_TYPE_INT, ParamDef, ParamStore
 
 HOME = (47.397742, 8.545594, 488.0)
@@ -38,6 +40,7 @@ class FakeCommander:
         self.prearm = None
         self.messages: list[tuple[int, str]] = []
         self.status_calls = 0
+        self.mission = MissionStore()
 
     def _call(self, name, *args):
         self.calls.append((name,) + args)
@@ -137,6 +140,26 @@ class FakeCommander:
 
     def reboot(self):
         return self._call("reboot")
+
+    # the rest of CommanderAPI: a vehicle with a mission store but no AUTO, fence or GCS check
+    def gcs_heartbeat(self):
+        pass
+
+    def set_home_current(self):
+        """Home here: set_home at the snapshot's position (recorded as a set_home call)."""
+        return self.set_home(*global_position(self.status()))
+
+    def fence_enable(self, enable):
+        raise NotImplementedError("no geofence")          # DO_FENCE_ENABLE: UNSUPPORTED
+
+    def mission_start(self, first=None):
+        return self._call("mission_start", first)
+
+    def mission_set_current(self, seq):
+        return self.mission.set_current(seq)
+
+    def mission_reset_jumps(self):
+        pass
 
 
 def make_store(extra=()) -> ParamStore:

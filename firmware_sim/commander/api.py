@@ -6,10 +6,17 @@ units, radians) because the protocol layer must not flip signs; the commander co
 the paper frame through firmware_sim.frames.  A method that refuses returns the reason as a
 short human sentence (it becomes a STATUSTEXT and the ACK is DENIED or TEMPORARILY_REJECTED);
 None means accepted.
+
+CommanderAPI declares every member the protocol layer touches, so it calls them directly
+(no `getattr` probe for optional features).  A vehicle that lacks a feature (a test double)
+may raise NotImplementedError from the method: a command that needs it is answered
+MAV_RESULT_UNSUPPORTED (commands.py).
 """
 from __future__ import annotations
 
 from typing import NamedTuple, Protocol
+
+from firmware_sim.nav.mission import MissionStore
 
 # The firmware's own mode names. Profiles (ardupilot / px4) only encode them.
 MODES = ("STABILIZE", "ALT_HOLD", "LOITER", "POSHOLD", "GUIDED", "AUTO", "RTL", "LAND", "BRAKE")
@@ -67,8 +74,30 @@ class VehicleStatus(NamedTuple):
 class CommanderAPI(Protocol):
     """What the MAVLink layer calls. All times are vehicle time."""
 
+    # --- state read between commands (cheaper than a whole status snapshot) -----------
+    @property
+    def armed(self) -> bool:
+        """Motors armed (the same as status().armed)."""
+
+    @property
+    def mode(self) -> str:
+        """The current mode, one of MODES (the same as status().mode)."""
+
+    @property
+    def mission(self) -> MissionStore:
+        """The mission, fence and rally store (firmware_sim/nav/mission.py) that AUTO flies
+        and the mission protocol reads and replaces; kept across reboots."""
+
     def status(self) -> VehicleStatus: ...
 
+    def pop_messages(self) -> list[tuple[int, str]]:
+        """The texts queued since the last call, as (MAV_SEVERITY, text): arming, failsafes,
+        take-off... (they become STATUSTEXTs)."""
+
+    def prearm_reason(self) -> str | None:
+        """Why arming would be refused now, or None (SYS_STATUS's PREARM_CHECK health bit)."""
+
+    # --- arming, modes, flight ----------------------------------------------------------
     def arm(self, force: bool = False) -> str | None: ...
 
     def disarm(self, force: bool = False) -> str | None: ...
@@ -77,28 +106,41 @@ class CommanderAPI(Protocol):
         """Switch to one of MODES; re-entering the current mode is accepted and changes nothing."""
 
     def takeoff(self, alt_m: float | None) -> str | None:
-        """Climb to alt_m above home (None: the take-off altitude parameter); GUIDED."""
+        """Climb to alt_m above home [m] (None: the take-off altitude parameter); GUIDED."""
 
     def land(self) -> str | None: ...
 
     def return_to_launch(self) -> str | None: ...
 
     def reposition(self, pos_ned_m: tuple[float, float, float], yaw_rad: float | None) -> str | None:
-        """Fly to a NED point about home (GUIDED); a NaN component keeps the current one."""
+        """Fly to a NED point about the origin [m; NED] (GUIDED), yaw [rad; 0 north, positive
+        east] or None to keep it; a NaN component keeps the current one."""
 
-    def set_speed(self, horizontal_m_s: float | None, vertical_m_s: float | None) -> str | None: ...
+    def set_speed(self, horizontal_m_s: float | None, vertical_m_s: float | None) -> str | None:
+        """DO_CHANGE_SPEED [m/s]; None leaves that component as it is."""
 
-    def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> str | None: ...
+    # --- home, fence ---------------------------------------------------------------------
+    def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> str | None:
+        """Home at a point [deg, deg, m AMSL] (WGS-84)."""
 
+    def set_home_current(self) -> str | None:
+        """Home where the vehicle is now (DO_SET_HOME with param1 = 1)."""
+
+    def fence_enable(self, enable: bool) -> str | None:
+        """DO_FENCE_ENABLE: switch the geofence on or off (sets FENCE_ENABLE)."""
+
+    # --- setpoints, sticks, links --------------------------------------------------------
     def set_position_target(self, pos_ned_m: tuple[float, float, float] | None,
                             vel_ned_m_s: tuple[float, float, float] | None,
                             acc_ned_m_s2: tuple[float, float, float] | None,
                             yaw_rad: float | None, yaw_rate_rad_s: float | None) -> str | None:
-        """A GUIDED/offboard setpoint, already resolved to LOCAL_NED by the protocol layer.
-        None = not commanded. Values are finite (the protocol layer refuses NaN/inf)."""
+        """A GUIDED/offboard setpoint, already resolved to LOCAL_NED by the protocol layer
+        [m, m/s, m/s^2; NED; rad, rad/s]. None = not commanded. Values are finite (the
+        protocol layer refuses NaN/inf)."""
 
     def set_attitude_target(self, roll_rad: float, pitch_rad: float, yaw_rad: float | None,
-                            yaw_rate_rad_s: float | None, thrust_fraction: float) -> str | None: ...
+                            yaw_rate_rad_s: float | None, thrust_fraction: float) -> str | None:
+        """Attitude [rad; FRD about NED] and collective thrust (0..1 of the maximum)."""
 
     def manual_control(self, x: float, y: float, z: float, r: float) -> None:
         """Sticks normalised: x pitch fwd +, y roll right +, z throttle 0..1, r yaw right +."""
@@ -106,5 +148,16 @@ class CommanderAPI(Protocol):
     def gcs_heartbeat(self) -> None:
         """A ground station's HEARTBEAT arrived (the GCS-link failsafe, failsafes.py)."""
 
+    # --- missions (the mission protocol's commands and MISSION_SET_CURRENT) -------------
+    def mission_start(self, first: int | None = None) -> str | None:
+        """MAV_CMD_MISSION_START: start or resume AUTO (from item `first` if given)."""
+
+    def mission_set_current(self, seq: int) -> str | None:
+        """Make item `seq` the current one (AUTO re-plans from it)."""
+
+    def mission_reset_jumps(self) -> None:
+        """Forget the DO_JUMP repeat counts (DO_SET_MISSION_CURRENT with param2 = 1)."""
+
+    # --- the vehicle --------------------------------------------------------------------
     def reboot(self) -> str | None:
         """Reset the vehicle to landed at home, disarmed (refused while armed)."""

@@ -1,9 +1,14 @@
 """The firmware's MAVLink protocol layer: decoded messages in, messages to send out.
 
 It never touches a socket (mavquad.transports and the run loop do) and never flies
-(firmware_sim.commander does, through commander_api.CommanderAPI, in NED/FRD and SI).
-Scaled MAVLink integers (degE7, mm, cdeg, cm/s) exist only in this package; NED <-> WGS-84
-goes through firmware_sim.frames.
+(firmware_sim.commander does, through firmware_sim.commander.api.CommanderAPI, in NED/FRD
+and SI).  Every commander member this package uses is declared on CommanderAPI and called
+directly: no `getattr` probe for optional features (a test double that lacks one raises
+NotImplementedError, answered UNSUPPORTED).  Scaled MAVLink integers (degE7, mm, cdeg,
+cm/s) exist only in this package; NED <-> WGS-84 goes through firmware_sim.frames.
+
+A host does not build the endpoint itself: firmware_sim.autopilot.Autopilot builds it with
+the firmware and the commander and forwards to it (tests drive it alone on a fake):
 
     ep = MavlinkEndpoint(commander, params, sysid=1, profile="ardupilot",
                          save_params=None, load_params=None, setup_signing=None)
@@ -14,14 +19,17 @@ goes through firmware_sim.frames.
 
 Modules, one job each:
 - endpoint.py        the interface above; dispatch, extra heartbeats, one-shot requests
+                     (commander texts, armed/mode, prearm, GCS heartbeats: called directly)
 - identity.py        HEARTBEAT, profile mode encodings, AVAILABLE_MODES / CURRENT_MODE, targets
 - streams.py         default rates, SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM scheduling
 - telemetry.py       VehicleStatus -> telemetry messages (the unit scaling)
-- commands.py        COMMAND_LONG / COMMAND_INT, ACKs, retransmissions
+- commands.py        COMMAND_LONG / COMMAND_INT, ACKs, retransmissions (DO_SET_HOME here
+                     and DO_FENCE_ENABLE call the commander directly)
 - setpoints.py       SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET, MANUAL_CONTROL, RC override
 - params_protocol.py PARAM_* over the one ParamStore, profile aliases, paced lists
 - ftp.py             MAVLink FTP: "file not found", so clients fall back to PARAM_* at once
-- missions.py        the (empty) mission store: the seam for the missions issue
+- missions.py        the mission protocol (MISSION, FENCE, RALLY) on the commander's store
+                     (CommanderAPI.mission) and its mission_* methods, called directly
 - guided_item.py     ArduPilot's guided waypoint (MISSION_ITEM with current = 2)
 - outbox.py          the send queue and STATUSTEXT (chunking, repeat hold-back)
 - param_defs.py      this layer's parameters (stream rates, list pace)

@@ -3,8 +3,11 @@
 - A retransmission (COMMAND_LONG with a higher `confirmation`, same command and parameters
   from the same sender within RETRANSMIT_WINDOW_US) gets the first answer again and is not
   executed a second time (MAVSDK retries three times, 0.5 s apart).
-- Unknown commands: MAV_RESULT_UNSUPPORTED, never silence.  Invalid parameters: DENIED;
-  a commander refusal: TEMPORARILY_REJECTED; both with a STATUSTEXT giving the reason.
+- Unknown commands: MAV_RESULT_UNSUPPORTED, never silence; so is a command whose commander
+  method raises NotImplementedError (a vehicle without that feature, e.g. a test double
+  without a fence: every member used is declared on CommanderAPI and called directly).
+  Invalid parameters: DENIED; a commander refusal: TEMPORARILY_REJECTED; both with a
+  STATUSTEXT giving the reason.
 - Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy); both are read as "not given"
   wherever 0 is not a meaningful value.
 - Altitudes: COMMAND_INT says its frame; COMMAND_LONG NAV_TAKEOFF's param7 is relative to
@@ -152,6 +155,8 @@ class Commands:
         try:
             handler = self._handlers.get(cmd.command)
             outcome = handler(cmd) if handler else Outcome(UNSUPPORTED)
+        except NotImplementedError:            # a vehicle without the feature (api.py)
+            outcome = Outcome(UNSUPPORTED)
         except (ValueError, OverflowError):    # e.g. int(NaN): a bad parameter
             outcome = Outcome(DENIED, f"command {cmd.command}: bad parameter")
         except Exception as exc:                      # noqa: BLE001 - still one ACK, never silence
@@ -249,17 +254,13 @@ class Commands:
     def _set_home(self, c: Cmd) -> Outcome:
         status = self._ep.commander.status()
         if c.p1 == 1.0:
-            here = getattr(self._ep.commander, "set_home_current", None)
-            if here is not None:
-                return self._home_moved(here())
-            lat, lon, alt = global_position(status)
-        else:
-            lat, lon, alt = c.p5, c.p6, c.p7
-            if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)
-                    and abs(lat) <= 90.0 and abs(lon) <= 180.0 and abs(alt) < 20_000.0):
-                return Outcome(DENIED, "set home: bad latitude, longitude or altitude")
-            if c.frame in GLOBAL_REL:
-                alt += status.home_alt_m
+            return self._home_moved(self._ep.commander.set_home_current())
+        lat, lon, alt = c.p5, c.p6, c.p7
+        if not (math.isfinite(lat) and math.isfinite(lon) and math.isfinite(alt)
+                and abs(lat) <= 90.0 and abs(lon) <= 180.0 and abs(alt) < 20_000.0):
+            return Outcome(DENIED, "set home: bad latitude, longitude or altitude")
+        if c.frame in GLOBAL_REL:
+            alt += status.home_alt_m
         return self._home_moved(self._ep.commander.set_home(lat, lon, alt))
 
     def _home_moved(self, reason: str | None) -> Outcome:
@@ -271,12 +272,9 @@ class Commands:
 
     def _fence_enable(self, c: Cmd) -> Outcome:
         """param1 1 on, 0 off (sets FENCE_ENABLE); ArduPilot's 2 (floor only) has no floor here."""
-        enable = getattr(self._ep.commander, "fence_enable", None)
-        if enable is None:
-            return Outcome(UNSUPPORTED)
         if c.p1 not in (0.0, 1.0):
             return Outcome(DENIED, "fence enable: param1 must be 0 or 1")
-        reason = enable(c.p1 == 1.0)
+        reason = self._ep.commander.fence_enable(c.p1 == 1.0)
         return Outcome(ACCEPTED, "Fence enabled" if c.p1 == 1.0 else "Fence disabled") if reason is None \
             else Outcome(REJECTED, reason)
 

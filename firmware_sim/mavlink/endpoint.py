@@ -1,7 +1,9 @@
 """The vehicle's MAVLink endpoint: decoded messages in, messages to send out.
 
 It never touches a socket (transports do) and never flies (the commander does, through
-commander_api.CommanderAPI, in NED/FRD and SI).  The host calls, from its one loop:
+firmware_sim.commander.api.CommanderAPI, in NED/FRD and SI; every member it uses is declared
+there and called directly).  A host reaches it through firmware_sim.autopilot.Autopilot,
+which forwards, from the host's one loop:
 
     endpoint.handle(msg, peer, now_us)   # each decoded message; peer: the transport's id
     endpoint.poll(now_us)                # -> [(message, peer or None = every peer)]
@@ -19,6 +21,7 @@ from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
+from firmware_sim.commander.api import CommanderAPI
 from firmware_sim.params import ParamStore
 from firmware_sim.mavlink import ftp
 from firmware_sim.mavlink import telemetry
@@ -53,7 +56,7 @@ class Sender(NamedTuple):
 
 
 class MavlinkEndpoint:
-    def __init__(self, commander, params: ParamStore, *, sysid: int = 1, profile: str = "ardupilot",
+    def __init__(self, commander: CommanderAPI, params: ParamStore, *, sysid: int = 1, profile: str = "ardupilot",
                  save_params: Callable[[], str | None] | None = None,
                  load_params: Callable[[], str | None] | None = None,
                  setup_signing: Callable[[bytes, int], None] | None = None):
@@ -72,16 +75,10 @@ class MavlinkEndpoint:
         self.commands = Commands(self, save_params=save_params, load_params=load_params)
         self.setpoints = Setpoints(commander, self.outbox)
         self._setup_signing = setup_signing
-        # the commander's own STATUSTEXTs (arming, failsafes), if it queues any
-        self._pop_messages = getattr(commander, "pop_messages", None) or (lambda: ())
         self._next_state_check_us = 0
         self._shown_state: tuple | None = None
         self._full_check = True
         self._last_cheap = None
-        if hasattr(commander, "armed") and hasattr(commander, "mode"):
-            self._cheap_state = lambda: (commander.armed, commander.mode)
-        else:
-            self._cheap_state = None
         self._next_wake_us = 0
         # comm counters: totals, and a window per SYS_STATUS for drop_rate_comm
         self.errors_comm = 0
@@ -192,13 +189,14 @@ class MavlinkEndpoint:
 
     def _check_state(self, now_us: int, out: list):
         """Relay the commander's texts; an extra HEARTBEAT (and CURRENT_MODE) right after an
-        arming or mode change.  Between commands a commander exposing `armed` and `mode`
-        attributes is checked through them, without building a whole status snapshot."""
+        arming or mode change.  Between commands the commander's `armed` and `mode` are
+        checked, without building a whole status snapshot."""
         self._next_state_check_us = now_us + STATE_CHECK_US
-        for severity, text in self._pop_messages():
+        commander = self.commander
+        for severity, text in commander.pop_messages():
             self.outbox.statustext(text, severity, now_us=now_us)
-        if not self._full_check and self._cheap_state is not None:
-            cheap = self._cheap_state()
+        if not self._full_check:
+            cheap = (commander.armed, commander.mode)
             if cheap == self._last_cheap:
                 return None
             self._last_cheap = cheap
@@ -270,9 +268,8 @@ class MavlinkEndpoint:
             return None
 
     def _prearm_ok(self) -> bool:
-        """SYS_STATUS's PREARM_CHECK health: the commander's prearm_reason() (optional)."""
-        check = getattr(self.commander, "prearm_reason", None)
-        return check is None or check() is None
+        """SYS_STATUS's PREARM_CHECK health: the commander's prearm_reason()."""
+        return self.commander.prearm_reason() is None
 
     def _sys_status(self, status):
         total = self._window_received + self._window_errors
@@ -375,9 +372,7 @@ class MavlinkEndpoint:
         """A ground station's heartbeat feeds the GCS-link failsafe (any sysid: MAVSDK is 245,
         QGC and MAVProxy 255); other vehicles' and companions' heartbeats do not count."""
         if msg.type == mavlink.MAV_TYPE_GCS:
-            seen = getattr(self.commander, "gcs_heartbeat", None)
-            if seen is not None:
-                seen()
+            self.commander.gcs_heartbeat()
 
     def _on_ping(self, msg, sender, now_us):
         if msg.target_system == 0 and msg.target_component == 0:    # a request, not an answer

@@ -1,4 +1,4 @@
-"""The mission protocol for mission_type MISSION, FENCE and RALLY (firmware_sim/mission.py
+"""The mission protocol for mission_type MISSION, FENCE and RALLY (firmware_sim/nav/mission.py
 holds the items; AUTO flies them).
 
 - Upload: MISSION_COUNT -> MISSION_REQUEST_INT for each seq in turn -> MISSION_ITEM_INT (or
@@ -20,11 +20,14 @@ holds the items; AUTO flies them).
 
 The endpoint calls `handle(msg, sender, now_us)`, `poll(now_us)`, `next_wake_us`,
 `mission_current(status)`, `start(first, last)` and `set_current_command(seq, reset)`.
+The store is the commander's (`CommanderAPI.mission`); the current item, MISSION_START and
+the jump counters go through the commander's mission_* methods, called directly.
 """
 from __future__ import annotations
 
 from pymavlink.dialects.v20 import all as mavlink
 
+from firmware_sim.commander.api import CommanderAPI
 from firmware_sim.nav.mission import MAX_ITEMS, MISSION, TYPES, MissionStore, check_item, item_from_message
 from firmware_sim.mavlink.outbox import SEVERITY_INFO, SEVERITY_WARNING, Outbox
 
@@ -49,11 +52,10 @@ class Missions:
         "MISSION_REQUEST", "MISSION_SET_CURRENT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_ACK",
     })
 
-    def __init__(self, outbox: Outbox, commander=None, profile: str = "ardupilot"):
+    def __init__(self, outbox: Outbox, commander: CommanderAPI, profile: str = "ardupilot"):
         self._outbox = outbox
         self._commander = commander
-        store = getattr(commander, "mission", None)
-        self.store: MissionStore = store if isinstance(store, MissionStore) else MissionStore()
+        self.store: MissionStore = commander.mission
         self.store.home_at_0 = profile == "ardupilot"
         self._upload: _Upload | None = None
         self._done: tuple | None = None          # (sender, type, count) of the last upload
@@ -70,7 +72,7 @@ class Missions:
 
     def _flying_auto(self) -> bool:
         c = self._commander
-        return bool(getattr(c, "armed", False)) and getattr(c, "mode", None) == "AUTO"
+        return bool(c.armed) and c.mode == "AUTO"
 
     def _request(self, up: _Upload) -> None:
         s = up.sender
@@ -191,8 +193,7 @@ class Missions:
 
     # --- current item, start -----------------------------------------------------------
     def _set_current(self, seq: int) -> str | None:
-        fn = getattr(self._commander, "mission_set_current", None)
-        return fn(seq) if fn is not None else self.store.set_current(seq)
+        return self._commander.mission_set_current(seq)
 
     def set_current_command(self, seq: float, reset: float):
         """MAV_CMD_DO_SET_MISSION_CURRENT: param1 seq (-1: keep), param2 1 = reset jumps."""
@@ -201,19 +202,14 @@ class Missions:
             seq = self.store.current
         reason = self._set_current(int(seq))
         if reason is None and reset == 1:
-            fn = getattr(self._commander, "mission_reset_jumps", None)
-            if fn is not None:
-                fn()
+            self._commander.mission_reset_jumps()
         return Outcome(ACCEPTED) if reason is None else Outcome(DENIED, reason)
 
     def start(self, first: float, last: float):
         from firmware_sim.mavlink.commands import ACCEPTED, DENIED, REJECTED, Outcome
-        fn = getattr(self._commander, "mission_start", None)
         if not self.store.flyable():
             return Outcome(DENIED, "no mission loaded")
-        if fn is None:
-            return Outcome(DENIED, "missions not supported by this vehicle")
-        reason = fn(int(first) if first == first and first > 0 else None)
+        reason = self._commander.mission_start(int(first) if first == first and first > 0 else None)
         return Outcome(ACCEPTED) if reason is None else Outcome(REJECTED, reason)
 
     # --- telemetry --------------------------------------------------------------------
@@ -221,8 +217,7 @@ class Missions:
         s = self.store
         if not s.flyable():
             return M.MAVLink_mission_current_message(0, UINT16_MAX, M.MISSION_STATE_NO_MISSION, 0)
-        mode = getattr(self._commander, "mode", None)
-        in_mission = 1 if mode == "AUTO" else 2
+        in_mission = 1 if self._commander.mode == "AUTO" else 2
         return M.MAVLink_mission_current_message(min(s.current, len(s.mission) - 1), len(s.mission),
                                                  s.state, in_mission)
 

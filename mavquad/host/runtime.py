@@ -1,6 +1,8 @@
-"""The `mavquad run` loop: one vehicle, its MAVLink endpoint and its links, paced on the
-vehicle clock.
+"""The `mavquad run` loop: one vehicle, its flight controller's MAVLink side and its links,
+paced on the vehicle clock.
 
+The loop sees the flight controller (the Autopilot) through `Endpoint`, a Protocol that
+declares all it calls -- handle, poll, count_comm_error, peer_gone -- so nothing is probed.
 Each iteration waits in select() on every link's sockets for at most the time left until
 the next physics tick (so a command is answered within a fraction of a tick at 1x, with no
 busy wait), hands what arrived to the endpoint, and when a tick is due advances the vehicle
@@ -38,9 +40,20 @@ _LATENESS_BINS = 20_000   # 10 us bins up to 200 ms
 
 
 class Endpoint(Protocol):
-    def handle(self, msg, peer, now_us: int) -> None: ...
-    def poll(self, now_us: int) -> list: ...
-    def count_comm_error(self, n: int = 1) -> None: ...
+    """The flight controller's link side (firmware_sim.autopilot.Autopilot; tests use
+    fakes). Peers are `(link_index, key)`; times are vehicle time [us]."""
+
+    def handle(self, msg, peer, now_us: int) -> None:
+        """One decoded message from `peer`."""
+
+    def poll(self, now_us: int) -> list:
+        """[(message, peer or None = every peer of every link)] to send now."""
+
+    def count_comm_error(self, n: int = 1) -> None:
+        """A link dropped `n` packets (bad CRC, garbage)."""
+
+    def peer_gone(self, peer) -> None:
+        """A link dropped a client (e.g. its TCP connection closed)."""
 
 
 class Stepper(Protocol):
@@ -113,7 +126,6 @@ class RunLoop:
         self.stats = RunStats()
         self._log = log or (lambda text: print(f"mavquad: {text}", file=sys.stderr, flush=True))
         self._reported: set[str] = set()
-        self._peer_gone = getattr(endpoint, "peer_gone", None)
         self.stop_requested = False
 
     # --- inbound ------------------------------------------------------------------------
@@ -149,9 +161,8 @@ class RunLoop:
         for link in self.links:
             if link.gone:
                 gone, link.gone = link.gone, []
-                if self._peer_gone is not None:
-                    for key in gone:
-                        self._call("peer_gone", self._peer_gone, (link.link_id, key))
+                for key in gone:
+                    self._call("peer_gone", self.endpoint.peer_gone, (link.link_id, key))
 
     def _setup_signing(self, link: Link, msg) -> None:
         """SETUP_SIGNING: the key for this link (all zero switches signing off)."""

@@ -1,7 +1,9 @@
 """What `mavquad run` assembles: the parameter store (every table, the --params file),
-the plant landed at home, the firmware and its commander, the MAVLink endpoint, the links,
-the .tlog and the run loop; and the orderly shutdown (parameters saved, log closed,
-sockets closed).
+the plant landed at home, the flight controller (one firmware_sim.autopilot.Autopilot:
+firmware, commander and MAVLink endpoint), the vehicle that steps both, the links, the
+.tlog and the run loop; and the orderly shutdown (parameters saved, log closed, sockets
+closed).  The loop talks to the Autopilot only: update() on the tick, handle()/poll() on
+the links.
 """
 from __future__ import annotations
 
@@ -11,10 +13,12 @@ import time
 import numpy as np
 
 from firmware_sim.airframe import TABLE_3_1
+from firmware_sim.autopilot import Autopilot
 from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.params import ParamStore
+from firmware_sim.rate_group import validate_rates
 from mavquad.io.mission_file import MissionFileError, load_mission_file
 from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
 from mavquad.io.param_file import ParamFile, ParamFileError, load_params
@@ -22,7 +26,7 @@ from mavquad.sim.plant import Plant, PlantConfig, hover_state
 from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
 from mavquad.io.tlog import TlogWriter, tlog_path
-from mavquad.sim.vehicle import Vehicle, cascade_params
+from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
 
 
 class SessionError(RuntimeError):
@@ -62,25 +66,34 @@ class Session:
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
-        self.vehicle = Vehicle(self.params, self.plant, None, battery=self.battery)
-        self._land_at_home()
-        self.commander = Commander(self.params, *home, firmware=self.vehicle.firmware,
+        # the vehicle's rate check, before the firmware's rate groups are built from them
+        validate_rates(DEFAULT_PHYSICS_HZ, self.params["ATT_RATE_HZ"], self.params["POS_RATE_HZ"])
+        self.autopilot = Autopilot(self.params, home, profile, sysid=sysid,
                                    on_reboot=self._land_at_home,
-                                   guided_is_offboard=(profile == "px4"))
-        self.endpoint = MavlinkEndpoint(self.commander, self.params, sysid=sysid, profile=profile,
-                                        save_params=self._save_params if params_path else None,
-                                        load_params=self._load_params if params_path else None)
+                                   save_params=self._save_params if params_path else None,
+                                   load_params=self._load_params if params_path else None)
+        self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
+        self._land_at_home()
         self._init_mission(params_path, mission_path)
-        self.loop = RunLoop(self.vehicle, self.endpoint, links, tick_us=self.vehicle.period_us,
+        self.loop = RunLoop(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log)
         self.speed = speed
         self.sysid = sysid
         self.profile = profile
 
+    # --- the Autopilot's parts, read-only (tests and tools inspect them) ----------------
+    @property
+    def commander(self) -> Commander:
+        return self.autopilot.commander
+
+    @property
+    def endpoint(self) -> MavlinkEndpoint:
+        return self.autopilot.endpoint
+
     def _init_mission(self, params_path, mission_path) -> None:
         """--mission FILE, else the mission kept beside the --params file (FILE.mission)."""
-        store = self.commander.mission
+        store = self.autopilot.mission
         self.mission_store_path = f"{params_path}.mission" if params_path else None
         self._mission_saved = store.version
         try:
@@ -94,10 +107,10 @@ class Session:
             if mission_path:
                 raise SessionError(str(e)) from None
             self.warnings.append(f"stored mission not loaded: {e}")
-        self.commander._auto_reset()
+        self.autopilot.mission_loaded()
 
     def _save_mission(self) -> None:
-        store = self.commander.mission
+        store = self.autopilot.mission
         if self.mission_store_path is None or store.version == self._mission_saved:
             return
         try:

@@ -1,7 +1,11 @@
-"""One vehicle: the plant and the firmware, stepped together on the physics tick.
+"""One vehicle: the plant and a flight controller, stepped together on the physics tick.
 
-Data flow of one tick (ARCHITECTURE.md): sensor sample at t -> firmware.update(sample, t)
+Data flow of one tick (ARCHITECTURE.md): sensor sample at t -> controller.update(sample, t)
 -> motor command -> plant.step(command, dt) -> t + dt.  Nothing else crosses the seam.
+The controller is anything with `update(sample, t_us)` and `next_due_us`
+(firmware_sim.firmware.FlightController): the Autopilot `mavquad run` builds
+(`controller=`), or, by default, a bare Firmware on a setpoint source (`mavquad sim`, the
+paper's experiments, most tests), which is then also `vehicle.firmware`.
 """
 from __future__ import annotations
 
@@ -10,7 +14,7 @@ import math
 import numpy as np
 
 from firmware_sim.airframe import TABLE_3_1, Airframe
-from firmware_sim.firmware import Firmware, SetpointSource
+from firmware_sim.firmware import Firmware, FlightController, SetpointSource
 from firmware_sim.control.gains import PRESETS
 from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.params import ParamStore
@@ -25,18 +29,29 @@ BATTERY_PERIOD_US = 10_000   # the battery's state changes over minutes: update 
 
 class Vehicle:
     def __init__(self, params: ParamStore, plant: Plant, setpoint_source: SetpointSource | None = None,
-                 physics_hz: int = DEFAULT_PHYSICS_HZ, battery=None):
+                 physics_hz: int = DEFAULT_PHYSICS_HZ, battery=None, *,
+                 controller: FlightController | None = None):
+        """Without `controller`, a Firmware on `setpoint_source` is built (`firmware`);
+        with one (e.g. firmware_sim.autopilot.Autopilot), it is stepped as it is and
+        `firmware` is None (reach the cascade through the controller)."""
         validate_rates(physics_hz, params["ATT_RATE_HZ"], params["POS_RATE_HZ"])
         self.params = params
         self.plant = plant
-        self.firmware = Firmware(params, setpoint_source)
+        if controller is None:
+            self.firmware: Firmware | None = Firmware(params, setpoint_source)
+            controller = self.firmware
+        elif setpoint_source is not None:
+            raise ValueError("give a setpoint source or a controller, not both")
+        else:
+            self.firmware = None
+        self.controller: FlightController = controller
         self.physics_hz = physics_hz
         self.period_us = period_us(physics_hz)
         self.dt_s = self.period_us / 1e6
         self.battery = battery
         self._battery_due_us = 0
         self.t_us = 0
-        self.motor_command = self.firmware.motor_command
+        self.motor_command = controller.motor_command
 
     def sample(self) -> SensorSample:
         if self.battery is not None:
@@ -46,10 +61,10 @@ class Vehicle:
         return SensorSample(self.t_us, self.plant.estimate(), self.plant.on_ground, volts, amps)
 
     def control(self) -> None:
-        """First half of a tick: the firmware reads the sample at t and commands the motors
-        (skipped while none of its rate groups is due: the ESCs hold the last command)."""
-        if self.t_us >= self.firmware.next_due_us:
-            self.motor_command = self.firmware.update(self.sample(), self.t_us)
+        """First half of a tick: the controller reads the sample at t and commands the
+        motors (skipped while none of its rate groups is due: the ESCs hold the last command)."""
+        if self.t_us >= self.controller.next_due_us:
+            self.motor_command = self.controller.update(self.sample(), self.t_us)
 
     def advance(self) -> None:
         """Second half: the plant flies the command for one period; t moves on."""
