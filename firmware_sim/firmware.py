@@ -33,7 +33,8 @@ class FlightController(Protocol):
     @property
     def next_due_us(self) -> int:
         """The next vehicle time [us] at which update() has work (before it, update()
-        would return the held command)."""
+        would return the held command).  It moves only in update(), so a host may read it
+        once after each call."""
 
     @property
     def motor_command(self) -> MotorCommand:

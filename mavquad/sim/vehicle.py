@@ -52,6 +52,7 @@ class Vehicle:
         self._battery_due_us = 0
         self.t_us = 0
         self.motor_command = controller.motor_command
+        self._due_us = controller.next_due_us     # moves only in update(): read after it
 
     def sample(self) -> SensorSample:
         if self.battery is not None:
@@ -63,8 +64,10 @@ class Vehicle:
     def control(self) -> None:
         """First half of a tick: the controller reads the sample at t and commands the
         motors (skipped while none of its rate groups is due: the ESCs hold the last command)."""
-        if self.t_us >= self.controller.next_due_us:
-            self.motor_command = self.controller.update(self.sample(), self.t_us)
+        if self.t_us >= self._due_us:
+            controller = self.controller
+            self.motor_command = controller.update(self.sample(), self.t_us)
+            self._due_us = controller.next_due_us
 
     def advance(self) -> None:
         """Second half: the plant flies the command for one period; t moves on."""
