@@ -117,7 +117,7 @@ class Autopilot:
     def mission_loaded(self) -> None:
         """The host replaced the stored mission (e.g. `--mission FILE`): its progress
         starts over, as at boot (current item, state, jump counters)."""
-        self._commander._auto_reset()
+        self._commander.mission_loaded()
 
     # --- the parts, read-only (tests and tools inspect them) ------------------------------
     @property

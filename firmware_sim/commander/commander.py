@@ -365,7 +365,6 @@ class Commander:
         """A host replaced the mission (a mission file): its progress starts over."""
         self._auto.reset(self.ctx)
 
-    _auto_reset = mission_loaded
 
     # --- the geofence (fence_monitor.py) ------------------------------------------------
     def fence(self):
