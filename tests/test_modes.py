@@ -139,3 +139,25 @@ def test_mission_check_reports_missions_that_never_end():
     jump = _square(0.0)[:4] + [_item(M.MAV_CMD_DO_JUMP, p1=2, p2=-1)]
     e = estimate(jump, home=HOME)
     assert e.unbounded == "item 4 jumps for ever" and e.flown[:3] == [1, 2, 3]
+
+
+def test_mission_check_vehicle_status_reads_like_a_flying_vehicle():
+    """The kinematic vehicle offers what the commander reads of a firmware: a status taken
+    mid-mission says AUTO, airborne, at the setpoint, motors unknown (0)."""
+    from firmware_sim.params import ParamStore as Store
+    from firmware_sim.commander.commander import COMMANDER_TABLES
+    from mavquad.sim.kinematic import KinematicVehicle
+    v = KinematicVehicle()
+    c = Commander(Store(COMMANDER_TABLES), *HOME, firmware=v)
+    c.mission.replace(0, _square(0.0))
+    c.mission_loaded()
+    t = 0
+    c.update(v.sample(t), t)
+    assert c.arm(force=True) is None and c.mission_start() is None
+    for _ in range(500):
+        t += 20_000
+        v.follow(c.update(v.sample(t), t))
+    s = c.status()
+    assert s.mode == "AUTO" and s.armed and not s.landed and s.motor_w_rad_s == (0.0,) * 4
+    assert s.pos_ned_m[2] == pytest.approx(-10.0, abs=0.5)
+    assert s.pos_sp_ned_m[2] == pytest.approx(s.pos_ned_m[2], abs=0.2)

@@ -18,6 +18,9 @@ class KinematicVehicle:
         self.hover_thrust_n = hover_thrust_n
         self.max_thrust_n = max_thrust_n
         self.attitude_setpoint: AttitudeSetpoint | None = None
+        self.position_setpoint: PositionSetpoint | None = None
+        self.motor_command = None                   # no rotors (the commander's status: 0)
+        self.motor_w_sq_max = 0.0
         self.setpoint_source = None                 # set by Commander.attach
         self.pos = [0.0, 0.0, 0.0]
         self.vel = [0.0, 0.0, 0.0]
@@ -43,6 +46,7 @@ class KinematicVehicle:
     def follow(self, sp: PositionSetpoint | AttitudeSetpoint | None) -> None:
         """Be where a position setpoint is (its NaN axes hold), hover thrust; an attitude
         setpoint (ground idle, STABILIZE) or None (disarmed) leaves the vehicle where it is."""
+        self.position_setpoint = sp if isinstance(sp, PositionSetpoint) else None
         if not isinstance(sp, PositionSetpoint):
             self.attitude_setpoint = sp
             self.vel = [0.0, 0.0, 0.0]
