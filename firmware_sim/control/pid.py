@@ -45,7 +45,7 @@ def pid_update(p, error, measured_rate, dt_s, reference_rate=0.0, saturation=0, 
     p._rate_filtered = rate
     p_d = p.kp * error + p.kd * (reference_rate - rate)
     integral = p.integral
-    active = xp.abs(error) <= p.i_zone
+    active = (error <= p.i_zone) & (-p.i_zone <= error)   # |error| <= i_zone, no call
     limited = p._out_limited
     if xp.any(active):
         step = p.ki * error * dt_s       # 0 (or NaN) when ki = 0: neither up nor down
