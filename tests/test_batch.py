@@ -10,6 +10,7 @@ from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.params import ParamError
 from firmware_sim.types import MotorCommand
 from mavquad.sim import batch
+from mavquad.experiments import batch_steps
 from mavquad.experiments.batch_metrics import batch_step_metrics
 from mavquad.experiments.metrics import step_metrics
 from mavquad.sim.plant import Plant, PlantConfig
@@ -123,7 +124,7 @@ def test_batch_metrics_match_step_metrics():
 def test_run_steps_gives_per_vehicle_figures_and_flags_divergence():
     # vehicle 1 is sent 20 km away: the batch flags it (as mavquad.sim stops such a run)
     to = np.array([[1.0, 2e4, 1.0], [1.0, 1.0, 1.0], [-11.0, -11.0, -11.0]])
-    r = batch.run_steps(to, math.radians(30.0), duration_s=1.0)
+    r = batch_steps.run_steps(to, math.radians(30.0), duration_s=1.0)
     assert r.diverged.tolist() == [False, True, False]
     m = r.metrics()
     assert m["north"].step.shape == (3,)

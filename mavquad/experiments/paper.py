@@ -20,7 +20,8 @@ from firmware_sim import frames
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.control.gains import PRESETS
 
-from mavquad.sim.batch import BatchLog, BatchSim, BatchStepResult, batch_params, run_steps, wrap_pi
+from mavquad.experiments.batch_steps import BatchStepResult, run_steps
+from mavquad.sim.batch import BatchLog, BatchSim, batch_params, wrap_pi
 from mavquad.sim.plant import hover_state
 
 STEP_TO_NED = (1.0, 1.0, -11.0)

@@ -7,27 +7,13 @@ import math
 
 import numpy as np
 
+from mavquad.io.plotting import MissingMatplotlib, require_matplotlib  # noqa: F401 (re-exported)
 from mavquad.experiments.paper import CLAIM_S, GAIN_SETS, STEP_TO_NED, STEP_YAW_RAD, Experiment
 
 RAD_TO_DEG = 180.0 / math.pi
 STYLE = {"paper-3.2": dict(color="tab:orange"), "paper-3.3": dict(color="tab:red"),
          "tuned": dict(color="tab:blue")}
 MODEL_TITLE = {"full": "eq. 36 (full model)", "simplified": "eq. 39 (simplified model)"}
-
-
-class MissingMatplotlib(RuntimeError):
-    pass
-
-
-def require_matplotlib():
-    """pyplot on the Agg backend, or MissingMatplotlib with the install hint."""
-    try:
-        import matplotlib
-    except ImportError:
-        raise MissingMatplotlib("plotting needs matplotlib: pip install 'mavquad[plot]'") from None
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def paper_axes(result, i: int) -> dict[str, np.ndarray]:

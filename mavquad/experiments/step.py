@@ -15,9 +15,9 @@ from mavquad.io.flight_log import FlightLog
 from mavquad.experiments.metrics import StepMetrics, step_metrics
 from mavquad.sim.plant import PlantConfig, hover_state
 from mavquad.host.scheduler import Scheduler
+from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one vehicle and a batch
 from mavquad.sim.vehicle import build_vehicle
 
-LOG_RATE_HZ = 100
 DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
         ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
 

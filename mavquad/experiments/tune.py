@@ -29,7 +29,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.control.gains import PRESETS, gain_param_names
 
-from mavquad.sim.batch import run_steps
+from mavquad.experiments.batch_steps import run_steps
 
 GAIN_NAMES = gain_param_names()          # PSC_X_P, PSC_X_I, PSC_X_D, ..., ATC_YAW_D
 STANDARD_STEP = ((1.0, 1.0, -11.0), math.radians(30.0))   # NED [m], yaw [rad]

@@ -5,7 +5,7 @@
 - A .tlog of `mavquad run` (read with pymavlink): LOCAL_POSITION_NED against
   POSITION_TARGET_LOCAL_NED, ATTITUDE against ATTITUDE_TARGET, SERVO_OUTPUT_RAW, and the
   ground track from GLOBAL_POSITION_INT with the mission items (MISSION_ITEM_INT) drawn.
-matplotlib comes with the `plot` extra (mavquad.paper_figures.require_matplotlib).
+matplotlib comes with the `plot` extra (require_matplotlib, here).
 """
 from __future__ import annotations
 
@@ -17,7 +17,21 @@ import numpy as np
 
 from firmware_sim import frames
 
-from mavquad.experiments.paper_figures import require_matplotlib
+
+class MissingMatplotlib(RuntimeError):
+    pass
+
+
+def require_matplotlib():
+    """pyplot on the Agg backend, or MissingMatplotlib with the install hint."""
+    try:
+        import matplotlib
+    except ImportError:
+        raise MissingMatplotlib("plotting needs matplotlib: pip install 'mavquad[plot]'") from None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
 
 RAD_TO_DEG = 180.0 / math.pi
 TLOG_TYPES = ("LOCAL_POSITION_NED", "POSITION_TARGET_LOCAL_NED", "ATTITUDE", "ATTITUDE_TARGET",
