@@ -1,4 +1,4 @@
-"""The batch simulator (mavquad.batch) against the single-vehicle Vehicle: the same
+"""The batch simulator (mavquad.sim.batch) against the single-vehicle Vehicle: the same
 trajectory, vehicle by vehicle, to 1e-9 relative over a 10 s run, with per-vehicle gains
 and airframes; the plant's rotors and ground; vectorised metrics; bad input refused."""
 import math

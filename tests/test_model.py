@@ -1,4 +1,4 @@
-"""mavquad.model against the paper's derivations (eq. 7, 28-29, 33-36, 39) and NOTES errata."""
+"""mavquad.sim.model against the paper's derivations (eq. 7, 28-29, 33-36, 39) and NOTES errata."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""mavquad.plant: rotors, ground contact, wind; NaN never reaches the physics."""
+"""mavquad.sim.plant: rotors, ground contact, wind; NaN never reaches the physics."""
 import math
 
 import numpy as np

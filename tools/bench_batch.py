@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Batch simulator throughput: vehicle-steps (physics ticks x vehicles) per wall second,
 the whole loop (cascade at 400/50 Hz, plant at 1 kHz, 100 Hz log), beside a bare numpy RK4
-of the same model (mavquad.model, no controller) measured the same way, so that a loaded
-machine shows as such.  `mavquad.batch.benchmark` is the function tools/bench.py can call.
+of the same model (mavquad.sim.model, no controller) measured the same way, so that a loaded
+machine shows as such.  `mavquad.sim.batch.benchmark` is the function tools/bench.py can call.
 
     python tools/bench_batch.py [--vehicles 1000] [--seconds 2]
 """
@@ -44,8 +44,8 @@ def main() -> None:
     print(f"batch, {a.vehicles} vehicles, best of {a.repeat} x {a.seconds:g} s of vehicle time:")
     print(f"  whole loop, eq. 36 model : {full / 1e6:6.2f} M vehicle-steps/s")
     print(f"  whole loop, eq. 39 model : {simp / 1e6:6.2f} M vehicle-steps/s")
-    print(f"  bare RK4 of eq. 36, tuple of arrays (mavquad.model.rk4_step): {tup / 1e6:6.2f} M")
-    print(f"  bare RK4 of eq. 36, stacked (mavquad.batch.rk4_stacked)     : {stk / 1e6:6.2f} M")
+    print(f"  bare RK4 of eq. 36, tuple of arrays (mavquad.sim.model.rk4_step): {tup / 1e6:6.2f} M")
+    print(f"  bare RK4 of eq. 36, stacked (mavquad.sim.batch.rk4_stacked)     : {stk / 1e6:6.2f} M")
     print(f"  whole loop / bare tuple RK4: {full / tup:.2f}")
 
 

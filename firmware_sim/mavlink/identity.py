@@ -1,7 +1,7 @@
 """Who the vehicle says it is: HEARTBEAT, the profile's mode encodings, AVAILABLE_MODES /
 CURRENT_MODE, and which targets count as "us".
 
-The firmware has its own modes (commander_api.MODES).  A profile only changes how they are
+The firmware has its own modes (commander/api.py MODES).  A profile only changes how they are
 written on the wire (MAVLINK.md, "Flavour"):
 
 - ``ardupilot``: MAV_AUTOPILOT_ARDUPILOTMEGA, ArduCopter mode numbers in custom_mode.

@@ -1,4 +1,4 @@
-"""mavquad.metrics.step_metrics for many vehicles at once: the same definitions (rise
+"""mavquad.experiments.metrics.step_metrics for many vehicles at once: the same definitions (rise
 10-90 %, settling as the last exit from the 2 % band with its absolute floor, overshoot,
 steady-state error over the last 10 % of the run), on (T, N) arrays, one figure per vehicle.
 tests/test_batch_metrics.py binds the two."""

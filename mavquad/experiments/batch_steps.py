@@ -30,7 +30,7 @@ class BatchStepResult:
         return self.log.column(name)
 
     def metrics(self) -> dict[str, BatchStepMetrics]:
-        """mavquad.metrics.step_metrics per degree of freedom, one value per vehicle."""
+        """mavquad.experiments.metrics.step_metrics per degree of freedom, one value per vehicle."""
         t = self.log.t_s
         targets = {"north_m": self.to_ned[0], "east_m": self.to_ned[1], "down_m": self.to_ned[2],
                    "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": self.to_yaw_rad}
@@ -58,9 +58,9 @@ def run_steps(to_ned, to_yaw_rad=0.0, *, from_ned=(0.0, 0.0, -10.0), duration_s:
               airframes: Sequence[Airframe] | Airframe = TABLE_3_1, n: int | None = None,
               gains: str = "tuned", params_override: Mapping[str, object] | None = None,
               model: str = "full", physics_hz: int = 1000) -> BatchStepResult:
-    """mavquad.sim.run_step for many vehicles: each starts at rest in hover at from_ned and
+    """mavquad.experiments.step.run_step for many vehicles: each starts at rest in hover at from_ned and
     steps to to_ned / to_yaw_rad at t = 0.  Positions (3,) or (3, N) [m; NED], yaws scalar
-    or (N,) [rad], params_override per mavquad.batch.batch_params."""
+    or (N,) [rad], params_override per mavquad.sim.batch.batch_params."""
     to_ned = np.asarray(to_ned, dtype=float)
     from_ned = np.asarray(from_ned, dtype=float)
     yaw = np.asarray(to_yaw_rad, dtype=float)

@@ -1,13 +1,13 @@
 """The paper's step experiment (its Fig. 3.7 and 3.8) rerun: the gain sets of Tables 3.2
 and 3.3 and the tuned set, on the eq. 36 and eq. 39 models, and the readings of the
 published gains this project tried (docs/PAPER.md).  Flown with the batch simulator
-(mavquad.batch, identical to the single-vehicle loop to rounding); figures in
+(mavquad.sim.batch, identical to the single-vehicle loop to rounding); figures in
 mavquad.paper_figures, which needs matplotlib (the `plot` extra).
 
 The experiment: start at rest in hover 10 m up, step at t = 0 to 1 m north, 1 m east,
 1 m up and 30 deg of yaw (the paper prints no step size; this is the project's standard
 step), fly 10 s, judge each degree of freedom against the paper's claim that all six
-settle within 4 s (2 % band, or 2 cm / 0.5 deg where tighter: mavquad.metrics).
+settle within 4 s (2 % band, or 2 cm / 0.5 deg where tighter: mavquad.experiments.metrics).
 """
 from __future__ import annotations
 

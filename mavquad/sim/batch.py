@@ -84,7 +84,7 @@ def _constants(afs: Sequence[Airframe]) -> ModelConstants:
 
 
 class BatchPlant:
-    """mavquad.plant.Plant for N vehicles (rotors clipped, optional lag, ground, wind): the
+    """mavquad.sim.plant.Plant for N vehicles (rotors clipped, optional lag, ground, wind): the
     plant's own rotor_speeds, stays_put and ground_contact with xp=numpy."""
 
     def __init__(self, airframes: Sequence[Airframe], model: str = "full",
@@ -149,7 +149,7 @@ class BatchPlant:
 
 
 def rk4_stacked(f, s, dt, *args):
-    """mavquad.model.rk4_step on a stacked (12, N) state: the same operations element by
+    """mavquad.sim.model.rk4_step on a stacked (12, N) state: the same operations element by
     element (s + h/2 k1, ..., s + h/6 (k1 + 2 (k2 + k3) + k4)), 5 numpy calls per stage
     instead of 24, with the same derivative function f."""
     h2 = 0.5 * dt

@@ -1,4 +1,4 @@
-"""The simulated vehicle hardware: the eq. 36 / eq. 39 model (mavquad.model) with rotors
+"""The simulated vehicle hardware: the eq. 36 / eq. 39 model (mavquad.sim.model) with rotors
 (speed limit, optional first-order lag), ground contact and wind.  Paper frame, SI.
 
 - Rotors: the commanded w^2 is clipped to [0, w_max^2] (w_max from the airframe's

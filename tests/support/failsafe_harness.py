@@ -256,7 +256,7 @@ class Vehicle(Observer):
             self.set_param(name, value)
 
     def custom_mode_of(self, mode: str) -> int:
-        """Firmware mode name (commander_api.MODES) -> the profile's custom_mode word."""
+        """Firmware mode name (commander/api.py MODES) -> the profile's custom_mode word."""
         if self.profile == "ardupilot":
             return ARDUCOPTER_MODE_NUMBERS[mode]
         return px4_custom_mode(*PX4_ENCODING[mode])
