@@ -161,3 +161,18 @@ def test_mission_check_vehicle_status_reads_like_a_flying_vehicle():
     assert s.mode == "AUTO" and s.armed and not s.landed and s.motor_w_rad_s == (0.0,) * 4
     assert s.pos_ned_m[2] == pytest.approx(-10.0, abs=0.5)
     assert s.pos_sp_ned_m[2] == pytest.approx(s.pos_ned_m[2], abs=0.2)
+
+
+def test_mission_check_skips_long_holds_exactly(monkeypatch):
+    """A careless file (a delay of 10^6 s) is estimated exactly: the hold at rest is skipped
+    over, not stepped through at 50 Hz; and skipping changes no figure of a mission."""
+    from mavquad.experiments import mission_report
+    items = _square(0.0)[:2] + [_item(M.MAV_CMD_NAV_DELAY, p1=1e6)]
+    e = estimate(items, home=HOME)
+    assert e.hold_s == 1e6 and 1e6 < e.time_s < 1e6 + 30.0 and e.unbounded is None
+    skipped = estimate(_square(7.0), home=HOME)
+    monkeypatch.setattr(mission_report, "_skip_hold", lambda auto, vehicle, t_us, step_us: t_us)
+    stepped = estimate(_square(7.0), home=HOME)
+    assert skipped.hold_s == stepped.hold_s == pytest.approx(28.0)
+    assert (skipped.time_s, skipped.horizontal_m, skipped.total_m, skipped.flown) == \
+        (stepped.time_s, stepped.horizontal_m, stepped.total_m, stepped.flown)

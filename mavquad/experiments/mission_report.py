@@ -7,7 +7,9 @@ The estimate is the firmware's own AUTO mode (firmware_sim/modes/auto.py, throug
 Commander: implicit take-off, speed caps, pass-through corners, holds, DO_JUMP repeats,
 DO_SET_HOME, LAND's two-rate descent, RTL's climb-return-land) flown on a kinematic vehicle
 (mavquad/sim/kinematic.py) that is where its setpoint is: no cascade lag, so the flown time
-is a little longer.
+is a little longer.  A timed hold at rest is skipped over (only the clock moves there), so
+a long delay costs nothing to estimate; more than MAX_FLIGHT_S of flying is reported as
+unbounded.
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ from mavquad.sim.kinematic import KinematicVehicle
 
 M = mavlink
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)     # Session's default home
-MAX_TIME_S = 6 * 3600.0                         # a longer flight is reported as unbounded
+MAX_FLIGHT_S = 2 * 3600.0      # flown (not holding) longer than this: reported as unbounded
 REL = (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT)
 
 
@@ -102,6 +104,17 @@ def _hold_s(it: Item) -> float:
     return 0.0
 
 
+def _skip_hold(auto, vehicle: KinematicVehicle, t_us: int, step_us: int) -> int:
+    """During a timed hold (a waypoint's param1, a delay) with the vehicle at rest, nothing
+    but the clock moves: jump to the step before it ends (a long hold costs no steps)."""
+    until = auto.hold_until
+    if (until is None or auto.kind not in ("goto", "wait") or (auto.kind == "goto" and not auto.reached)
+            or any(v != 0.0 for v in vehicle.vel) or vehicle.psi_rate != 0.0):
+        return t_us
+    last = until - step_us - (until - t_us) % step_us      # on the step grid, before the end
+    return max(t_us, last)
+
+
 def estimate(items: list[Item], profile: str = "ardupilot", home=None,
              params: dict[str, float] | None = None) -> MissionEstimate:
     """Fly the mission with the vehicle's AUTO mode on a kinematic vehicle, from landed and
@@ -126,8 +139,8 @@ def estimate(items: list[Item], profile: str = "ardupilot", home=None,
         return est
     mission, auto = c.mission, c.modes["AUTO"]
     seen = auto.started
-    for _ in range(int(MAX_TIME_S * 1e6 / step_us)):
-        t_us += step_us
+    for _ in range(int(MAX_FLIGHT_S * 1e6 / step_us)):
+        t_us = _skip_hold(auto, vehicle, t_us, step_us) + step_us
         before = list(vehicle.pos)
         vehicle.follow(c.update(vehicle.sample(t_us), t_us))
         c.pop_messages()
@@ -159,7 +172,7 @@ def estimate(items: list[Item], profile: str = "ardupilot", home=None,
                             else "lands")
             break
     else:
-        est.unbounded = f"still flying after {MAX_TIME_S / 3600:g} h"
+        est.unbounded = f"still flying after {MAX_FLIGHT_S / 3600:g} h of flight"
     return est
 
 

@@ -25,6 +25,7 @@ class KinematicVehicle:
         self.pos = [0.0, 0.0, 0.0]
         self.vel = [0.0, 0.0, 0.0]
         self.psi = 0.0
+        self.psi_rate = 0.0                         # the setpoint's yaw rate [rad/s]
 
     # --- what the commander may ask of a cascade -------------------------------------------
     def reset_cascade(self) -> None:
@@ -50,6 +51,7 @@ class KinematicVehicle:
         if not isinstance(sp, PositionSetpoint):
             self.attitude_setpoint = sp
             self.vel = [0.0, 0.0, 0.0]
+            self.psi_rate = 0.0
             return
         new = (sp.x_m, sp.y_m, sp.z_m)
         vel = (sp.vx_m_s, sp.vy_m_s, sp.vz_m_s)
@@ -62,4 +64,5 @@ class KinematicVehicle:
             self.vel[2] = max(0.0, self.vel[2])
         if math.isfinite(sp.psi_rad):
             self.psi = sp.psi_rad
+        self.psi_rate = sp.psi_rate_rad_s if math.isfinite(sp.psi_rate_rad_s) else 0.0
         self.attitude_setpoint = AttitudeSetpoint(0.0, 0.0, self.psi, 0.0, self.hover_thrust_n)
