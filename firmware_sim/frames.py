@@ -15,6 +15,7 @@ Nothing else in the tree flips a sign.  The geodesy (local NED about home
 """
 from __future__ import annotations
 
+import functools
 import math
 
 TWO_PI = 2.0 * math.pi
@@ -177,6 +178,13 @@ def ned_from_global(lat_deg: float, lon_deg: float, alt_m: float,
     return (dx * nh[0] + dy * nh[1] + dz * nh[2], dx * eh[0] + dy * eh[1], home_alt_m - alt_m)
 
 
+@functools.lru_cache(maxsize=16)
+def _tangent_plane(lat_deg: float, lon_deg: float, alt_m: float):
+    """Home's ECEF point and NED axes: the same for every position about one home (the
+    telemetry asks for them at every GLOBAL_POSITION_INT)."""
+    return ecef_from_global(lat_deg, lon_deg, alt_m), _ned_axes(lat_deg, lon_deg)
+
+
 def global_from_ned(n_m: float, e_m: float, d_m: float,
                     home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple[float, float, float]:
     """Local NED about home -> (lat_deg, lon_deg, alt_m AMSL): the (lat, lon) whose point at
@@ -184,8 +192,7 @@ def global_from_ned(n_m: float, e_m: float, d_m: float,
     (Newton's method on the height along that line, which grows about 1 m per metre up it,
     finds it to 1e-9 m in two or three steps), and the altitude home - d."""
     alt = home_alt_m
-    ox, oy, oz = ecef_from_global(home_lat_deg, home_lon_deg, home_alt_m)
-    nh, eh, uh = _ned_axes(home_lat_deg, home_lon_deg)
+    (ox, oy, oz), (nh, eh, uh) = _tangent_plane(home_lat_deg, home_lon_deg, home_alt_m)
     bx, by, bz = (ox + n_m * nh[0] + e_m * eh[0], oy + n_m * nh[1] + e_m * eh[1], oz + n_m * nh[2])
     u = -(n_m * n_m + e_m * e_m) / (2.0 * WGS84_A_M)   # the ellipsoid falls away from the plane
     lat, lon = home_lat_deg, home_lon_deg

@@ -25,10 +25,10 @@ ALLOWED = {
                             "mavquad.host"},
     "mavquad.cli": {"firmware_sim", "mavquad"},
 }
-# top-level firmware modules that build on packages below them: the facade (everything) and
-# the firmware's scheduler (the cascade it runs)
+# top-level modules that build on packages below them: the facade (everything), the
+# firmware's scheduler (the cascade it runs) and `python -m mavquad` (the command line)
 FACADE = "firmware_sim.autopilot"
-EXTRA = {"firmware_sim.firmware": {"firmware_sim.control"}}
+EXTRA = {"firmware_sim.firmware": {"firmware_sim.control"}, "mavquad.__main__": {"mavquad.cli"}}
 # what the MAVLink layer may take from the commander: its seam, api.py, and the parameter
 # names it aliases per profile
 MAVLINK_FROM_COMMANDER = {"firmware_sim.commander.api", "firmware_sim.commander.param_defs"}

@@ -44,11 +44,15 @@ def pid_update(p, error, measured_rate, dt_s, reference_rate=0.0, saturation=0, 
     on = p._filtered
     if xp.any(on) and p._has_rate:
         rf = p._rate_filtered
-        alpha = p._alphas.get(dt_s)      # the filter's step gain, once per distinct dt
-        if alpha is None:                # (a 400 Hz group on 1 kHz ticks: 2 and 3 ms)
-            if len(p._alphas) > 8:       # dt is whole ticks: a few values; never grows
-                p._alphas.clear()
-            alpha = p._alphas[dt_s] = dt_s / (p._rc + dt_s)
+        rc = p._rc
+        if rc.__class__ is float:        # one vehicle: two flops cost less than a look-up
+            alpha = dt_s / (rc + dt_s)
+        else:                            # a batch: the step gain once per distinct dt
+            alpha = p._alphas.get(dt_s)  # (a 400 Hz group on 1 kHz ticks: 2 and 3 ms)
+            if alpha is None:
+                if len(p._alphas) > 8:   # dt is whole ticks: a few values; never grows
+                    p._alphas.clear()
+                alpha = p._alphas[dt_s] = dt_s / (rc + dt_s)
         rate = rf + alpha * (measured_rate - rf)
         if on is not True:               # some vehicles of a batch unfiltered
             rate = xp.where(on, rate, measured_rate)

@@ -109,6 +109,8 @@ class Calibration:
     # --- progress ---------------------------------------------------------------------------
     @property
     def next_wake_us(self) -> int:
+        if self._px4 is None and self._mag_start_us is None:
+            return 2 ** 62                        # none running (the endpoint asks every poll)
         wakes = [w for w, on in ((self._mag_next_us, self._mag_start_us is not None and not self._mag_done),
                                  (self._px4_next_us, self._px4 is not None)) if on]
         return min(wakes) if wakes else 2 ** 62

@@ -76,21 +76,25 @@ def derivatives_full(s, u, c: ModelConstants, wind, xp):
     s_ph, c_ph = sin(ph), cos(ph)
     s_th, c_th = sin(th), cos(th)
     s_ps, c_ps = sin(ps), cos(ps)
+    if type(m) is float:            # one vehicle (the 1 kHz loop): no call per test
+        drag, gyro, asym = kd_x != 0.0 or kd_y != 0.0 or kd_z != 0.0, ir != 0.0, ixx != iyy
+    else:
+        drag, gyro, asym = _any_nonzero(kd_x, kd_y, kd_z), _any_nonzero(ir), _any_nonzero(ixx - iyy)
     t = s_th * c_ph
     fx = u1 * (t * c_ps + s_ph * s_ps)
     fy = u1 * (t * s_ps - s_ph * c_ps)
     fz = u1 * c_th * c_ph                                              # erratum 2
-    if _any_nonzero(kd_x, kd_y, kd_z):                                 # eq. 13
+    if drag:                                                           # eq. 13
         fx = fx - kd_x * (vx - wind[0])
         fy = fy - kd_y * (vy - wind[1])
         fz = fz - kd_z * (vz - wind[2])
     tx = (iyy - izz) * wz * wy                                         # eq. 31
     ty = (izz - ixx) * wx * wz
-    if _any_nonzero(ir):                                               # eq. 28-30
+    if gyro:                                                           # eq. 28-30
         tx = tx + ir * wy * ws
         ty = ty - ir * wx * ws
     tz = u4
-    if _any_nonzero(ixx - iyy):                 # 0 for a symmetric frame (Table 3.1)
+    if asym:                                    # I_x = I_y for a symmetric frame (Table 3.1)
         tz = (ixx - iyy) * wx * wy + u4
     k = wz * c_ph + wy * s_ph                                          # eq. 35
     return (vx, vy, vz, fx / m, fy / m, fz / m - g,
