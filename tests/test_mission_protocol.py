@@ -33,8 +33,8 @@ def test_upload_then_download_gives_it_back():
                                 round(rig.commander.status().home_lon_deg * 1e7))
     plain = download(rig, request="MISSION_REQUEST")
     assert plain[1].x == pytest.approx((LAT + 1000) * 1e-7) and plain[1].get_type() == "MISSION_ITEM"
-    mc = rig.ep.missions.mission_current(None)
-    assert (mc.seq, mc.total, mc.mission_state) == (1, 6, M.MISSION_STATE_NOT_STARTED)
+    mc = rig.ep.missions.mission_current(None)    # no command loaded yet: 0 (AP_Mission.h)
+    assert (mc.seq, mc.total, mc.mission_state) == (0, 6, M.MISSION_STATE_NOT_STARTED)
 
 
 def test_plain_mission_item_upload():

@@ -192,6 +192,11 @@ def test_mission_seq0_and_requests():
     assert "Flight plan received" in [m.text for m in of_type(out + s.run(0.2), "STATUSTEXT")]
     got = download(s)
     assert got[0].frame == M.MAV_FRAME_GLOBAL and got[0].z == pytest.approx(488.0)   # home, AMSL
+    # MISSION_CURRENT: 0 until a command is loaded (AP_Mission.h get_current_nav_index; DroneKit's
+    # test_waypoints asserts commands.next == 0 after an upload), then the item set
+    assert of_type(s.cmd(512, 42)[1], "MISSION_CURRENT")[0].seq == 0
+    s.send(s.gcs.mav.mission_set_current_encode(1, 1, 1))      # seq 0 is home: 1 is the first
+    assert of_type(s.run(0.1), "MISSION_CURRENT")[-1].seq == 1
     p = MissionStack("px4")
     p.run(0.5)
     ack, out = upload(p, [wp(0), wp(1)])
@@ -307,3 +312,41 @@ def test_guided_nogps_climbs_on_thrust_as_a_climb_rate():
     held = -s.session.commander.status().pos_ned_m[2]
     assert abs(held - (up + 0.3)) < 0.6 and abs(s.session.commander.status().vel_ned_m_s[2]) < 0.15
     assert s.last["HEARTBEAT"].custom_mode == 20
+
+
+# 25. Sensor setup as QGC judges it (QGC APMSensorsComponent.cc compassSetupNeeded /
+# accelSetupNeeded; PX4SensorsComponent: CAL_*_ID non-zero), values from the wire; the
+# magnetometer calibration reports the offsets in use (ArduPilot SITL boots with
+# COMPASS_OFS 5, 13, -18: Tools/autotest/default_params/copter.parm)
+def _wire_params(s, names):
+    got = {}
+    for name in names:
+        s.send(s.gcs.mav.param_request_read_encode(1, 1, name.encode(), -1))
+        values = of_type(s.run(0.05), "PARAM_VALUE")
+        assert values, f"{name} not answered"
+        got[name] = values[-1].param_value
+    return got
+
+
+def test_sensor_setup_complete_as_qgc_checks_it():
+    s = Stack("ardupilot")
+    s.run(0.5)
+    compass = ["COMPASS_DEV_ID", "COMPASS_DEV_ID2", "COMPASS_DEV_ID3", "COMPASS_USE",
+               "COMPASS_USE2", "COMPASS_USE3"]
+    offsets = [[f"COMPASS_OFS{n}_{a}" for a in "XYZ"] for n in ("", "2", "3")]
+    accel = ["INS_ACCOFFS_X", "INS_ACCOFFS_Y", "INS_ACCOFFS_Z"]
+    p = _wire_params(s, compass + sum(offsets, []) + accel)
+    for i, ofs in enumerate(offsets):          # compassSetupNeeded
+        if p[compass[i]] != 0 and p[compass[3 + i]] != 0:
+            assert all(p[n] != 0.0 for n in ofs), ofs
+    assert p["COMPASS_DEV_ID"] != 0 and p["COMPASS_USE"] == 1     # a compass is there
+    assert not all(p[n] == 0.0 for n in accel)                     # accelSetupNeeded
+    assert s.cmd(42424, 0, 0, 1, 0, 0, 0, 0)[0].result == M.MAV_RESULT_ACCEPTED
+    report = of_type(s.run(6.0), "MAG_CAL_REPORT")[0]
+    assert (report.ofs_x, report.ofs_y, report.ofs_z) == (5.0, 13.0, -18.0)
+    assert _wire_params(s, offsets[0]) == {"COMPASS_OFS_X": 5.0, "COMPASS_OFS_Y": 13.0,
+                                           "COMPASS_OFS_Z": -18.0}
+    px4 = Stack("px4")
+    px4.run(0.5)
+    ids = _wire_params(px4, ["CAL_ACC0_ID", "CAL_GYRO0_ID", "CAL_MAG0_ID"])
+    assert all(v != 0 for v in ids.values()), ids

@@ -8,7 +8,13 @@
    it reaches flat out (--speed 1000);
 4. tick lateness at 1x with three clients (the loop's own measurement, --stats).
 
-Usage: python tools/bench_mavlink.py [--quick] [--commands N]
+With --against DIR (another checkout, e.g. `git worktree add /tmp/base <commit>`), only
+section 3, for both trees in the same run, their runs interleaved (base, this, base, ...),
+--reps times each: the held and flat-out factors, the vehicle process's CPU time per vehicle
+second (user + system, from /proc: less sensitive than wall time to other load on the
+machine), medians and the ratio this / base.
+
+Usage: python tools/bench_mavlink.py [--quick] [--commands N] [--against DIR [--reps N]]
 """
 from __future__ import annotations
 
@@ -133,24 +139,68 @@ def _drain_raw(c, wall_s: float) -> int:
     return n
 
 
-def achieved_factor(speed: float, flying: bool, wall_s: float) -> tuple[float, dict]:
-    """Vehicle seconds per wall second seen by a client, and the loop's own stats."""
-    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats")
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of a process so far (Linux /proc)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def achieved_factor(speed: float, flying: bool, wall_s: float,
+                    tree: str | None = None) -> tuple[float, dict]:
+    """Vehicle seconds per wall second seen by a client, and the loop's own stats (with
+    `cpu_ms_per_vehicle_s`).  tree: run that checkout's mavquad instead of this one."""
+    env = {"PYTHONPATH": tree} if tree else None
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats", env=env)
     try:
         c = _client(rp.port(0))
         if flying and not _take_off(c):
             return float("nan"), {}
         _drain_raw(c, 0.5)                      # let a take-off transient pass
         w0, v0 = _attitude_stamp(c)
+        c0 = _cpu_s(rp.proc.pid)
         _drain_raw(c, wall_s)
         w1, v1 = _attitude_stamp(c)
+        c1 = _cpu_s(rp.proc.pid)
     finally:
         rp.stop()
     stats = {}
     for line in rp.stderr_lines:
         if line.startswith("{"):
             stats = json.loads(line)
+    stats["cpu_ms_per_vehicle_s"] = 1000.0 * (c1 - c0) / (v1 - v0)
     return (v1 - v0) / (w1 - w0), stats
+
+
+def compare(against: str, reps: int, wall_s: float) -> None:
+    """Section 3 for the base tree and this one, interleaved, with medians and ratios."""
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    trees = {"base": os.path.abspath(against), "this": here}
+    print(f"base: {trees['base']}\nthis: {here}")
+    speeds = (10, 20, 30, 40, 50, 60, 80, 100, 150, 200)
+    for flying in (False, True):
+        what = "hovering at 5 m" if flying else "landed"
+        held = {k: [] for k in trees}
+        flat = {k: [] for k in trees}
+        cpu = {k: [] for k in trees}
+        for _ in range(reps):
+            for name, tree in trees.items():
+                best = None
+                for sp in speeds:
+                    f, _ = achieved_factor(sp, flying, wall_s, tree)
+                    if not (f == f and f >= 0.95 * sp):
+                        break
+                    best = f
+                held[name].append(best or float("nan"))
+                f, st = achieved_factor(1000.0, flying, wall_s, tree)
+                flat[name].append(f)
+                cpu[name].append(st.get("cpu_ms_per_vehicle_s", float("nan")))
+        for label, d, unit in (("held", held, "x"), ("flat out", flat, "x"),
+                               ("CPU per vehicle second", cpu, " ms")):
+            b, t = statistics.median(d["base"]), statistics.median(d["this"])
+            print(f"{what}: {label}: base {b:.1f}{unit}, this {t:.1f}{unit} (median of {reps}; "
+                  f"this / base {t / b:.3f}); runs base {[round(x, 1) for x in d['base']]}, "
+                  f"this {[round(x, 1) for x in d['this']]}")
 
 
 def max_speed(flying: bool, speeds, wall_s: float):
@@ -204,8 +254,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, shorter windows")
     ap.add_argument("--commands", type=int, default=200)
+    ap.add_argument("--against", metavar="DIR", help="compare section 3 with this checkout")
+    ap.add_argument("--reps", type=int, default=3, help="runs per tree with --against")
     args = ap.parse_args()
     window = 3.0 if args.quick else 6.0
+    if args.against:
+        compare(args.against, args.reps, window)
+        return
 
     hb = first_heartbeat(3 if args.quick else 5)
     print(f"first HEARTBEAT after start: median {statistics.median(hb) * 1000:.0f} ms, "

@@ -37,8 +37,9 @@ def _set(v: float) -> bool:
 
 
 class Calibration:
-    def __init__(self, outbox, commander, profile: str):
+    def __init__(self, outbox, commander, profile: str, params=None):
         self._outbox = outbox
+        self._params = params                     # the store (COMPASS_OFS_* in the report)
         self._commander = commander
         self.ardupilot = profile == "ardupilot"
         self._mag_start_us: int | None = None     # a compass calibration running since
@@ -106,6 +107,12 @@ class Calibration:
         self._mag_start_us, self._mag_done = None, False
         return M.MAV_RESULT_ACCEPTED, None, INFO
 
+    def _compass_offsets(self) -> tuple[float, float, float]:
+        names = ("COMPASS_OFS_X", "COMPASS_OFS_Y", "COMPASS_OFS_Z")
+        if self._params is None or any(n not in self._params for n in names):
+            return 0.0, 0.0, 0.0
+        return tuple(float(self._params[n]) for n in names)
+
     # --- progress ---------------------------------------------------------------------------
     @property
     def next_wake_us(self) -> int:
@@ -125,9 +132,11 @@ class Calibration:
                     0, 1, M.MAG_CAL_RUNNING_STEP_ONE if frac < 0.5 else M.MAG_CAL_RUNNING_STEP_TWO, 1,
                     int(frac * 100), [0xFF] * 10, 0.0, 0.0, 1.0), None))
             else:
-                # the field the simulator's magnetometer reports is exact: no offsets to learn
+                # the simulator's field is exact with the offsets in use: the calibration
+                # finds them again (and saving them changes nothing)
+                ofs = self._compass_offsets()
                 out.append((M.MAVLink_mag_cal_report_message(
-                    0, 1, M.MAG_CAL_SUCCESS, 1 if self._mag_autosave else 0, 0.1, 0.0, 0.0, 0.0,
+                    0, 1, M.MAG_CAL_SUCCESS, 1 if self._mag_autosave else 0, 0.1, *ofs,
                     1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0, 0, 1.0), None))
                 if self._mag_autosave:
                     self._mag_start_us = None

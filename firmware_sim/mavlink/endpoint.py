@@ -94,7 +94,7 @@ class MavlinkEndpoint:
         self.missions = Missions(self.outbox, commander, profile)
         self.commands = Commands(self, save_params=save_params, load_params=load_params)
         self.setpoints = Setpoints(commander, self.outbox, params, profile)
-        self.calibration = Calibration(self.outbox, commander, profile)
+        self.calibration = Calibration(self.outbox, commander, profile, params)
         self.ftp = FtpServer(build_tree(profile, self.param_protocol.wire_values, commander.mission,
                                         log_files, set_params=self._upload_params,
                                         mission_items=self._mission_items), profile)

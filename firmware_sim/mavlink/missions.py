@@ -233,8 +233,10 @@ class Missions:
         if not s.flyable():
             return M.MAVLink_mission_current_message(0, UINT16_MAX, M.MISSION_STATE_NO_MISSION, 0)
         in_mission = 1 if self._commander.mode == "AUTO" else 2
-        return M.MAVLink_mission_current_message(min(s.current, len(s.mission) - 1), len(s.mission),
-                                                 s.state, in_mission)
+        seq = min(s.current, len(s.mission) - 1)
+        if s.home_at_0 and s.state == M.MISSION_STATE_NOT_STARTED and not s.chosen:
+            seq = 0     # AP_Mission.h get_current_nav_index(): 0 while no command is loaded
+        return M.MAVLink_mission_current_message(seq, len(s.mission), s.state, in_mission)
 
     @property
     def next_wake_us(self) -> int:

@@ -57,6 +57,24 @@ ARDUPILOT_INERT: list[ParamDef] = [
     _inert("EK2_ENABLE", I, 0, "", 0, 1, "EKF2 enabled"),
     _inert("GPS_TYPE", I, 1, "", 0, 26, "GPS type (1: auto)"),
     _inert("COMPASS_USE", I, 1, "", 0, 1, "first compass used for yaw"),
+    # the sensor setup QGC checks (APMSensorsComponent.cc: a compass with a DEV_ID and USE
+    # needs calibrating while any of its offsets is 0; the accelerometer while all three
+    # INS_ACCOFFS are 0): ArduPilot SITL's own boot values (Tools/autotest/default_params/
+    # copter.parm; COMPASS_DEV_ID of SITL's compass), one compass as the simulator has
+    _inert("COMPASS_DEV_ID", I, 97539, "", 0, 2 ** 31 - 1, "compass 1 device id"),
+    *[_inert(f"COMPASS_DEV_ID{i}", I, 0, "", 0, 2 ** 31 - 1, f"compass {i} device id (none)")
+      for i in (2, 3)],
+    *[_inert(f"COMPASS_USE{i}", I, 0, "", 0, 1, f"compass {i} used for yaw") for i in (2, 3)],
+    *[_inert(f"COMPASS_OFS{n}_{axis}", F, v, "mGauss", -400.0, 400.0,
+             f"compass {n or 1} {axis} offset (the magnetometer calibration finds it again)")
+      for n in ("", "2", "3") for axis, v in (("X", 5.0), ("Y", 13.0), ("Z", -18.0))],
+    _inert("COMPASS_LEARN", I, 0, "", 0, 3, "learn compass offsets in flight"),
+    *[_inert(f"INS_ACCOFFS_{axis}", F, 0.001, "m/s/s", -3.5, 3.5, f"accelerometer {axis} offset")
+      for axis in "XYZ"],
+    *[_inert(f"INS_ACCSCAL_{axis}", F, 1.001, "", 0.8, 1.2, f"accelerometer {axis} scale")
+      for axis in "XYZ"],
+    *[_inert(f"INS_GYROFFS_{axis}", F, 0.0, "rad/s", -0.2, 0.2, f"gyroscope {axis} offset")
+      for axis in "XYZ"],
     _inert("BRD_SAFETY_DEFLT", I, 0, "", 0, 1, "safety switch at boot (0: off)"),
     _inert("LOG_BITMASK", I, 176126, "", 0, 2 ** 24, "onboard log bitmask (--log writes tlogs)"),
     _inert("LOG_DISARMED", I, 0, "", 0, 3, "log while disarmed"),

@@ -134,6 +134,7 @@ class MissionStore:
         self.home_at_0 = home_at_0
         self.items: dict[int, list[Item]] = {t: [] for t in TYPES}
         self.current = 0
+        self.chosen = False                   # current set by a client since the last upload
         self.state = M.MISSION_STATE_NO_MISSION
         self.reached: list[int] = []          # MISSION_ITEM_REACHED seqs not yet sent
         self.version = 0                      # bumped at every change of the mission
@@ -147,6 +148,7 @@ class MissionStore:
         if mission_type == MISSION:
             self.version += 1
             self.current = self.first_seq()
+            self.chosen = False
             self.state = M.MISSION_STATE_NOT_STARTED if self.flyable() else M.MISSION_STATE_NO_MISSION
             self.reached.clear()
 
@@ -170,6 +172,7 @@ class MissionStore:
         if not self.first_seq() <= seq < len(self.mission):
             return f"mission item {seq} does not exist"
         self.current = seq
+        self.chosen = True
         if self.state == M.MISSION_STATE_COMPLETE:
             self.state = M.MISSION_STATE_NOT_STARTED
         return None
