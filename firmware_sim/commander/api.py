@@ -72,6 +72,17 @@ class VehicleStatus(NamedTuple):
     guided_commanded: bool = False
 
 
+class LeadReport(NamedTuple):
+    """One report of a target to follow, decoded by the MAVLink layer [SI; NED about the
+    origin; vehicle time of arrival is the commander's]."""
+    kind: str                     # the message: "FOLLOW_TARGET" or "GLOBAL_POSITION_INT"
+    sysid: int                    # the sender's MAVLink system id
+    pos_ned_m: tuple[float, float, float]     # down from the AMSL altitude
+    vel_ned_m_s: tuple[float, float, float]   # NaN: unknown
+    heading_rad: float | None     # 0 north, positive east; None: unknown
+    above_home_m: float | None    # GLOBAL_POSITION_INT's relative_alt [m up]; None for FOLLOW_TARGET
+
+
 class CommanderAPI(Protocol):
     """What the MAVLink layer calls. All times are vehicle time."""
 
@@ -120,10 +131,10 @@ class CommanderAPI(Protocol):
     def set_speed(self, horizontal_m_s: float | None, vertical_m_s: float | None) -> str | None:
         """DO_CHANGE_SPEED [m/s]; None leaves that component as it is."""
 
-    def follow_target(self, pos_ned_m: tuple[float, float, float],
-                      vel_ned_m_s: tuple[float, float, float]) -> None:
-        """A FOLLOW_TARGET: where the followed target is [m; NED about the origin] and its
-        velocity [m/s; NED; NaN: unknown] (modes/follow.py)."""
+    def follow_target(self, report: "LeadReport") -> None:
+        """Where a vehicle or person to follow is: a FOLLOW_TARGET, or another system's
+        GLOBAL_POSITION_INT (ArduCopter's FOLLOW, modes/follow_lead.py; PX4's Follow Me,
+        modes/follow.py, reads FOLLOW_TARGET only)."""
 
     def orbit(self, centre_ned_m: tuple[float, float] | None, radius_m: float, speed_m_s: float | None,
               yaw_behaviour: int, down_m: float | None) -> str | None:

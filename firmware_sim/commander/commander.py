@@ -31,7 +31,7 @@ from firmware_sim.commander.status import AccelEstimate, BatteryEstimate, vehicl
 from firmware_sim import frames
 from firmware_sim.modes.circle import Orbit
 from firmware_sim.modes.context import FlightState, ModeContext, NoCascade
-from firmware_sim.modes.registry import mode_registry
+from firmware_sim.modes.registry import mode_params, mode_registry
 from firmware_sim.nav.geofence import FENCE_PARAMS
 from firmware_sim.nav.mission import MissionStore
 from firmware_sim.nav.rally import RALLY_PARAMS
@@ -58,17 +58,24 @@ ARM_TEXTS = {
 COMMANDER_TABLES = COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PARAMS
 
 
+def commander_tables(profile: str) -> list:
+    """COMMANDER_TABLES and the parameters of the profile's modes (modes/registry.py)."""
+    return COMMANDER_TABLES + mode_params(profile)
+
+
 class Commander:
     def __init__(self, params: ParamStore, home_lat_deg: float, home_lon_deg: float, home_alt_m: float,
                  firmware=None, on_reboot: Callable[[], None] | None = None,
                  initial_mode: str = "STABILIZE", guided_is_offboard: bool = False):
-        """params: the firmware's store (COMMANDER_TABLES are added if missing).
+        """params: the firmware's store (commander_tables(profile) are added if missing).
         home_*: the boot position, also the origin of the local NED frame [deg, deg, m AMSL].
         firmware: the Firmware whose cascade this commands (hover/max thrust, telemetry).
         on_reboot: called by reboot() for the host to reset the physics.
         guided_is_offboard: the px4 profile's modes (GUIDED behaves as PX4's OFFBOARD: it
         needs a setpoint stream to enter, and losing the stream is a failsafe)."""
-        missing = [d for d in COMMANDER_TABLES if d.name not in params]
+        self.guided_is_offboard = bool(guided_is_offboard)
+        self.profile = "px4" if self.guided_is_offboard else "ardupilot"
+        missing = [d for d in commander_tables(self.profile) if d.name not in params]
         if missing:
             params.add(missing)
         if initial_mode not in MODES:
@@ -77,8 +84,6 @@ class Commander:
         self.origin = (float(home_lat_deg), float(home_lon_deg), float(home_alt_m))
         self.on_reboot = on_reboot
         self.initial_mode = initial_mode
-        self.guided_is_offboard = bool(guided_is_offboard)
-        self.profile = "px4" if self.guided_is_offboard else "ardupilot"
         self._arm_texts = ARM_TEXTS[self.profile]
         self.firmware = None
         self._prearm_hooks: list[Callable[[], str | None]] = []
@@ -335,12 +340,13 @@ class Commander:
         return nogps if nogps is not None and self.mode == "GUIDED_NOGPS" else self._guided
 
     # --- FOLLOW (modes/follow.py) -------------------------------------------------------
-    def follow_target(self, pos_ned_m, vel_ned_m_s) -> None:
-        if not all(math.isfinite(v) for v in pos_ned_m):
+    def follow_target(self, report) -> None:
+        """CommanderAPI.follow_target: to the profile's FOLLOW, which keeps what it follows."""
+        if not all(math.isfinite(v) for v in report.pos_ned_m):
             return
-        pos = frames.paper_from_ned(*pos_ned_m)
-        vel = frames.paper_from_ned(*vel_ned_m_s)
-        self.modes["FOLLOW"].set_target(self.ctx, pos, vel)
+        if report.above_home_m is not None and not math.isfinite(report.above_home_m):
+            return
+        self.modes["FOLLOW"].set_target(self.ctx, report)
 
     # --- CIRCLE (modes/circle.py) -------------------------------------------------------
     def orbit(self, centre_ned_m, radius_m, speed_m_s, yaw_behaviour, down_m) -> str | None:

@@ -22,7 +22,7 @@ from typing import Callable, NamedTuple
 from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
-from firmware_sim.commander.api import CommanderAPI
+from firmware_sim.commander.api import CommanderAPI, LeadReport
 from firmware_sim.params import ParamStore
 from firmware_sim.mavlink.ftp import FileSource, FtpServer, build_tree
 from firmware_sim.mavlink import telemetry
@@ -133,6 +133,7 @@ class MavlinkEndpoint:
             "SETUP_SIGNING": self._on_setup_signing,
             "HEARTBEAT": self._on_heartbeat,
             "FOLLOW_TARGET": self._on_follow_target,
+            "GLOBAL_POSITION_INT": self._on_global_position_int,
         }
         for kind in Missions.MESSAGE_TYPES:
             self._dispatch[kind] = self._on_mission
@@ -226,8 +227,7 @@ class MavlinkEndpoint:
         checked, without building a whole status snapshot."""
         self._next_state_check_us = now_us + STATE_CHECK_US
         commander = self.commander
-        for severity, text in commander.pop_messages():
-            self.outbox.statustext(text, severity, now_us=now_us)
+        self._relay_texts(now_us)
         if self.personality.ardupilot and now_us >= self._next_prearm_report_us:
             # AP_Arming::update(): a failing pre-arm check is reported every 30 s while disarmed
             self._next_prearm_report_us = now_us + self.personality.PREARM_REPORT_PERIOD_US
@@ -254,6 +254,11 @@ class MavlinkEndpoint:
             self._shown_state = shown
         return status
 
+    def _relay_texts(self, now_us: int = 0) -> None:
+        """The commander's queued texts, as STATUSTEXTs."""
+        for severity, text in self.commander.pop_messages():
+            self.outbox.statustext(text, severity, now_us=now_us)
+
     def count_comm_error(self, n: int = 1) -> None:
         """The transport dropped `n` packets (bad CRC, garbage, truncated, unknown id)."""
         if n > 0:
@@ -279,6 +284,7 @@ class MavlinkEndpoint:
         reason = self.commander.set_mode(mode)
         if reason is None:
             return Outcome(ACCEPTED)
+        self._relay_texts()             # what the refusing mode said comes first (ModeFollow::init)
         r = voice.mode_refused(mode, reason)
         return Outcome(r.result, r.text, severity=r.severity)
 
@@ -402,15 +408,40 @@ class MavlinkEndpoint:
 
     def _on_follow_target(self, msg, sender, now_us):
         """FOLLOW_TARGET (MAVSDK's follow_me, QGC): the target's lat/lon [degE7], alt [m
-        AMSL], vel [m/s NED]; est_capabilities bit 0 says the position is valid."""
+        AMSL], vel [m/s NED]; est_capabilities bit 0 says the position is valid, bit 1 the
+        velocity, bit 3 the attitude (ArduPilot takes the heading from its quaternion:
+        AP_Follow::handle_follow_target_message)."""
         if not msg.est_capabilities & 1:
             return
-        lat, lon, alt = msg.lat * 1e-7, msg.lon * 1e-7, float(msg.alt)
-        if not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt) and abs(alt) < 20_000.0):
-            return
-        pos = frames.ned_from_global(lat, lon, alt, *telemetry.origin_of(self.commander.status()))
         vel = tuple(float(v) for v in msg.vel) if msg.est_capabilities & 2 else (math.nan,) * 3
-        self.commander.follow_target(pos, vel)
+        heading = None
+        q = msg.attitude_q
+        if msg.est_capabilities & 8 and all(math.isfinite(v) for v in q) and any(q):
+            heading = frames.ned_euler_from_quaternion(*q)[2]
+        self._lead_report("FOLLOW_TARGET", sender, msg.lat, msg.lon, float(msg.alt), vel, heading, None)
+
+    def _on_global_position_int(self, msg, sender, now_us):
+        """Another system's GLOBAL_POSITION_INT: a lead vehicle for ArduCopter's FOLLOW
+        (AP_Follow::handle_global_position_int_message): lat/lon [degE7], alt and
+        relative_alt [mm], vx/vy/vz [cm/s NED], hdg [cdeg; UINT16_MAX unknown].  Our own
+        system's are skipped, whatever the component (AP_Follow::should_handle_message)."""
+        if sender.sysid == self.identity.sysid:
+            return
+        vel = (msg.vx * 0.01, msg.vy * 0.01, msg.vz * 0.01)
+        heading = math.radians(msg.hdg * 0.01) if msg.hdg <= 36000 else None
+        self._lead_report("GLOBAL_POSITION_INT", sender, msg.lat, msg.lon, msg.alt * 1e-3, vel, heading,
+                          msg.relative_alt * 1e-3)
+
+    def _lead_report(self, kind, sender, lat_e7, lon_e7, alt_m, vel, heading, above_home_m):
+        """Both follow messages to the commander; a position of exactly 0, 0 (no fix) or off
+        the globe is dropped, as AP_Follow drops lat = lon = 0."""
+        if lat_e7 == 0 and lon_e7 == 0:
+            return
+        lat, lon = lat_e7 * 1e-7, lon_e7 * 1e-7
+        if not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt_m) and abs(alt_m) < 20_000.0):
+            return
+        pos = frames.ned_from_global(lat, lon, alt_m, *telemetry.origin_of(self.commander.status()))
+        self.commander.follow_target(LeadReport(kind, sender.sysid, pos, vel, heading, above_home_m))
 
     def _on_rc_override(self, msg, sender, now_us):
         if self._for_us(msg):

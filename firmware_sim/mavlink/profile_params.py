@@ -65,14 +65,6 @@ ARDUPILOT_INERT: list[ParamDef] = [
 ]
 
 PX4_INERT: list[ParamDef] = [
-    # Follow Me (PX4 follow_target_params.c), bound: modes/follow.py reads them
-    ParamDef("FLW_TGT_HT", F, 8.0, "m", 1.0, 100.0, "Follow Me: height above home (or the target)"),
-    ParamDef("FLW_TGT_DST", F, 8.0, "m", 1.0, 100.0, "Follow Me: distance from the target"),
-    ParamDef("FLW_TGT_FA", F, 180.0, "deg", -180.0, 180.0,
-             "Follow Me: angle from the target's heading, clockwise (180: behind)"),
-    ParamDef("FLW_TGT_ALT_M", I, 0, "", 0, 2, "Follow Me altitude: 0 above home, 2 above the target"),
-    ParamDef("FLW_TGT_MAX_VEL", F, 5.0, "m/s", 0.0, 20.0, "Follow Me: speed above the target's to catch up"),
-    ParamDef("FLW_TGT_RS", F, 0.1, "", 0.0, 1.0, "Follow Me: responsiveness (accepted, no effect in mavquad)"),
     # system (src/modules/commander, src/modules/mavlink, ROMFS airframes)
     _inert("SYS_AUTOSTART", I, 4001, "", 0, 9999999, "airframe (4001: generic quadcopter)"),
     _inert("SYS_AUTOCONFIG", I, 0, "", 0, 2, "reset parameters at boot"),

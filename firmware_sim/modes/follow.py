@@ -1,6 +1,7 @@
-"""FOLLOW (PX4: Follow Me, AUTO / FOLLOW_TARGET): keep station on a moving target that a
-ground station streams as FOLLOW_TARGET messages (MAVSDK's follow_me plugin, QGC).  Paper
-frame, SI, vehicle time.
+"""FOLLOW in the px4 profile (PX4: Follow Me, AUTO / FOLLOW_TARGET): keep station on a moving
+target that a ground station streams as FOLLOW_TARGET messages (MAVSDK's follow_me plugin,
+QGC).  Paper frame, SI, vehicle time.  (The ardupilot profile's FOLLOW is ArduCopter's, a
+different mode: follow_lead.py.)
 
 As PX4's FlightTaskAutoFollowTarget (src/modules/flight_mode_manager/tasks/AutoFollowTarget,
 parameters FLW_TGT_*): the vehicle flies to FLW_TGT_DST metres from the target in the
@@ -11,6 +12,10 @@ FLW_TGT_MAX_VEL faster, and faces it.  The target's heading is its course while 
 faster than HEADING_SPEED_M_S, the last one otherwise (north at first).  Without a target
 message for TARGET_TIMEOUT_S the vehicle holds where it is, as PX4 does ("follow target
 lost": it hovers), and follows again when messages return.  Only in flight; not armable.
+
+FOLLOW_PX4_PARAMS is the one table of the FLW_TGT_* parameters (PX4's
+follow_target_params.c): the commander adds it to the px4 profile's store, the mode reads
+ctx.params.
 """
 from __future__ import annotations
 
@@ -19,25 +24,38 @@ import math
 from firmware_sim.modes.base import Mode, check_touchdown, ground_idle, pos_setpoint
 from firmware_sim.modes.brake import brake_step
 from firmware_sim.modes.context import ModeContext
+from firmware_sim import frames
+from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
 TARGET_TIMEOUT_S = 2.5
 HEADING_SPEED_M_S = 0.5
-DEFAULTS = {"FLW_TGT_HT": 8.0, "FLW_TGT_DST": 8.0, "FLW_TGT_FA": 180.0, "FLW_TGT_ALT_M": 0,
-            "FLW_TGT_MAX_VEL": 5.0}
+
+FOLLOW_PX4_PARAMS: list[ParamDef] = [
+    ParamDef("FLW_TGT_HT", F, 8.0, "m", 1.0, 100.0, "Follow Me: height above home (or the target)"),
+    ParamDef("FLW_TGT_DST", F, 8.0, "m", 1.0, 100.0, "Follow Me: distance from the target"),
+    ParamDef("FLW_TGT_FA", F, 180.0, "deg", -180.0, 180.0,
+             "Follow Me: angle from the target's heading, clockwise (180: behind)"),
+    ParamDef("FLW_TGT_ALT_M", I, 0, "", 0, 2, "Follow Me altitude: 0 above home, 2 above the target"),
+    ParamDef("FLW_TGT_MAX_VEL", F, 5.0, "m/s", 0.0, 20.0, "Follow Me: speed above the target's to catch up"),
+    ParamDef("FLW_TGT_RS", F, 0.1, "", 0.0, 1.0, "Follow Me: responsiveness (accepted, no effect in mavquad)"),
+]
 
 
 class Follow(Mode):
     name = "FOLLOW"
     armable = False
 
-    def __init__(self, available: bool = True) -> None:
-        self.available = available       # the px4 profile's Follow Me (ArduCopter's FOLLOW differs)
+    def __init__(self) -> None:
         self.target = None               # (x, y, z, vx, vy, vz) [paper frame] and its time
         self.target_us = -(2 ** 62)
         self.heading = 0.0               # the target's heading [rad, paper psi]
 
-    def set_target(self, ctx: ModeContext, pos, vel) -> None:
-        """A FOLLOW_TARGET: the target's position and velocity [paper frame; NaN: unknown]."""
+    def set_target(self, ctx: ModeContext, report) -> None:
+        """A FOLLOW_TARGET (commander/api.py LeadReport; PX4 follows no GLOBAL_POSITION_INT)."""
+        if report.kind != "FOLLOW_TARGET":
+            return
+        pos = frames.paper_from_ned(*report.pos_ned_m)
+        vel = frames.paper_from_ned(*report.vel_ned_m_s)
         vx, vy = (vel[0], vel[1]) if all(math.isfinite(v) for v in vel[:2]) else (0.0, 0.0)
         if math.hypot(vx, vy) > HEADING_SPEED_M_S:
             self.heading = math.atan2(vy, vx)
@@ -46,14 +64,9 @@ class Follow(Mode):
         self.target_us = ctx.t_us
 
     def entry_reason(self, ctx: ModeContext) -> str | None:
-        if not self.available:
-            return "not in mavquad"
         if not (ctx.armed and ctx.flight.flying):
             return "Follow needs the vehicle flying"
         return None
-
-    def _param(self, ctx: ModeContext, name: str) -> float:
-        return ctx.params[name] if name in ctx.params else DEFAULTS[name]
 
     def run(self, ctx: ModeContext, dt: float):
         est = ctx.est
@@ -62,15 +75,14 @@ class Follow(Mode):
         if self.target is None or ctx.t_us - self.target_us > TARGET_TIMEOUT_S * 1e6:
             return brake_step(ctx, dt)                     # target lost: hold
         x, y, z, vx, vy, vz = self.target
-        dist = self._param(ctx, "FLW_TGT_DST")
-        side = self.heading + math.radians(-self._param(ctx, "FLW_TGT_FA"))   # FA: clockwise (NED)
-        want = (x + dist * math.cos(side), y + dist * math.sin(side))
-        height = self._param(ctx, "FLW_TGT_HT")
-        want_z = (z if int(self._param(ctx, "FLW_TGT_ALT_M")) == 2 else ctx.home_pos[2]) + height
-        h, up, dn = ctx.wp_speeds()
-        speed = math.hypot(vx, vy) + self._param(ctx, "FLW_TGT_MAX_VEL")
-        t = ctx.traj
         p = ctx.params
+        dist = p["FLW_TGT_DST"]
+        side = self.heading + math.radians(-p["FLW_TGT_FA"])   # FA: clockwise (NED)
+        want = (x + dist * math.cos(side), y + dist * math.sin(side))
+        want_z = (z if int(p["FLW_TGT_ALT_M"]) == 2 else ctx.home_pos[2]) + p["FLW_TGT_HT"]
+        h, up, dn = ctx.wp_speeds()
+        speed = math.hypot(vx, vy) + p["FLW_TGT_MAX_VEL"]
+        t = ctx.traj
         t.step_xy(dt, speed, p["WP_ACC"], target=want, target_vel=(vx, vy))
         t.step_z(dt, up, dn, p["WP_ACC_Z"], target=want_z)
         face = math.atan2(y - t.pos[1], x - t.pos[0])

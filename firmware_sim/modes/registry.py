@@ -17,6 +17,11 @@ mode numbers, PX4 main/sub modes, standard modes) is the MAVLink layer's busines
     Land                   Land (land.py)                LAND
     Orbit                  Circle (circle.py)            CIRCLE
     Follow Me              Follow (follow.py)            FOLLOW
+
+The ardupilot profile's FOLLOW is ArduCopter's (FollowLead, follow_lead.py: another system's
+GLOBAL_POSITION_INT, FOLL_*), the px4 profile's PX4's Follow Me (Follow, follow.py:
+FOLLOW_TARGET, FLW_TGT_*).  `mode_params(profile)` is the parameter table of the profile's
+modes, which the commander adds to its store.
 """
 from __future__ import annotations
 
@@ -25,7 +30,8 @@ from firmware_sim.modes.auto import Auto
 from firmware_sim.modes.base import Mode
 from firmware_sim.modes.brake import Brake
 from firmware_sim.modes.circle import Circle
-from firmware_sim.modes.follow import Follow
+from firmware_sim.modes.follow import FOLLOW_PX4_PARAMS, Follow
+from firmware_sim.modes.follow_lead import FOLLOW_ARDUPILOT_PARAMS, FollowLead
 from firmware_sim.modes.guided import Guided
 from firmware_sim.modes.guided_nogps import GuidedNoGps
 from firmware_sim.modes.land import Land
@@ -33,6 +39,7 @@ from firmware_sim.modes.loiter import Loiter
 from firmware_sim.modes.poshold import PosHold
 from firmware_sim.modes.rtl import Rtl
 from firmware_sim.modes.stabilize import Stabilize
+from firmware_sim.params import ParamDef
 
 PROFILES = ("ardupilot", "px4")
 
@@ -46,5 +53,12 @@ def mode_registry(profile: str = "ardupilot") -> dict[str, Mode]:
     brake.armable = not ardupilot            # ArduCopter's ModeBrake::allows_arming is false; PX4 arms in Hold
     modes = (Stabilize(), AltHold(), Loiter(), PosHold(), Guided(offboard=not ardupilot),
              Auto(arming_needs_option=ardupilot), Rtl(), Land(), brake, Circle(), GuidedNoGps(),
-             Follow(available=not ardupilot))
+             FollowLead() if ardupilot else Follow())
     return {m.name: m for m in modes}
+
+
+def mode_params(profile: str = "ardupilot") -> list[ParamDef]:
+    """The parameters of the profile's own modes (ArduCopter's FOLL_*, PX4's FLW_TGT_*)."""
+    if profile not in PROFILES:
+        raise ValueError(f"unknown profile {profile!r}")
+    return list(FOLLOW_ARDUPILOT_PARAMS if profile == "ardupilot" else FOLLOW_PX4_PARAMS)

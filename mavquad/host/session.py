@@ -13,7 +13,7 @@ import numpy as np
 
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.autopilot import Autopilot
-from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
+from firmware_sim.commander.commander import Commander, commander_tables
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.mavlink.profile_params import PROFILE_PARAMS
@@ -46,7 +46,7 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     """Every parameter table the vehicle has, at its defaults (tuned gains), with the
     profile's own inert parameters (mavlink/profile_params.py)."""
     store = cascade_params("tuned")
-    for table in (COMMANDER_TABLES, MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
+    for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
                   PROFILE_PARAMS.get(profile, [])):
         store.add([d for d in table if d.name not in store])
     return store

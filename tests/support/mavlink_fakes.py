@@ -111,9 +111,9 @@ class FakeCommander:
         assert yaw_rad is None or math.isfinite(yaw_rad)
         return self._call("reposition", pos_ned_m, yaw_rad)
 
-    def follow_target(self, pos_ned_m, vel_ned_m_s):
-        assert len(pos_ned_m) == 3 and all(math.isfinite(v) for v in pos_ned_m)
-        self.calls.append(("follow_target", pos_ned_m, vel_ned_m_s))
+    def follow_target(self, report):
+        assert len(report.pos_ned_m) == 3 and all(math.isfinite(v) for v in report.pos_ned_m)
+        self.calls.append(("follow_target", report))
 
     def orbit(self, centre_ned_m, radius_m, speed_m_s, yaw_behaviour, down_m):
         r = self._call("orbit", centre_ned_m, radius_m, speed_m_s, yaw_behaviour, down_m)
