@@ -54,12 +54,17 @@ def test_follow_me_keeps_station_behind_the_target():
     assert s.session.commander.mode == "FOLLOW" and math.dist(held[:2], now[:2]) < 8.0
 
 
-def test_follow_refused_on_the_ground_and_in_ardupilot():
+def test_follow_me_refused_on_the_ground():
     s = Stack("px4")
     s.run(0.5)
     assert s.cmd(176, 1, 4, 8)[0].result == M.MAV_RESULT_TEMPORARILY_REJECTED
-    a = Stack("ardupilot")
-    a.run(0.5)
-    ack, out = a.cmd(176, 1, 23)
-    assert ack.result == M.MAV_RESULT_FAILED
-    assert "Mode change to FOLLOW failed: not in mavquad" in [m.text for m, _ in out if m.get_type() == "STATUSTEXT"]
+    assert s.session.commander.mode != "FOLLOW"
+
+
+def test_flw_tgt_params_are_the_px4_tables_own():
+    """modes/follow.py FOLLOW_PX4_PARAMS is the one table: in the px4 store, not in ardupilot's."""
+    from firmware_sim.modes.follow import FOLLOW_PX4_PARAMS
+    px4, ardupilot = Stack("px4").session.params, Stack("ardupilot").session.params
+    for d in FOLLOW_PX4_PARAMS:
+        assert px4.definition(d.name) == d and px4[d.name] == d.default
+        assert d.name not in ardupilot

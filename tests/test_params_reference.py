@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim.commander.param_defs import PROFILE_ALIASES
 from firmware_sim.mavlink.profile_params import PROFILE_PARAMS
+from firmware_sim.modes.registry import mode_params
 from mavquad.cli.params import markdown, reference
 from mavquad.host.session import build_params
 from support.mavlink_fakes import of_type
@@ -28,10 +29,11 @@ def test_every_alias_and_inert_parameter_is_on_the_wire(profile):
     assert len(names) == len(set(names))                     # no name twice
     for alias, ours, scale in PROFILE_ALIASES[profile]:
         assert ours in store and alias in names and scale > 0, alias
-    for d in PROFILE_PARAMS[profile]:
+    for d in PROFILE_PARAMS[profile] + mode_params(profile):
         assert d.name in store and d.check(d.default) is None, d.name
     other = "px4" if profile == "ardupilot" else "ardupilot"
-    assert not {d.name for d in PROFILE_PARAMS[other]} & set(names)     # no foreign names
+    foreign = PROFILE_PARAMS[other] + mode_params(other)              # PX4's FLW_TGT_*, ArduCopter's FOLL_*
+    assert not {d.name for d in foreign} & set(names)                # no foreign names
 
 
 def _set(s, name, value, kind=mavlink.MAV_PARAM_TYPE_REAL32):

@@ -307,3 +307,24 @@ def test_guided_nogps_climbs_on_thrust_as_a_climb_rate():
     held = -s.session.commander.status().pos_ned_m[2]
     assert abs(held - (up + 0.3)) < 0.6 and abs(s.session.commander.status().vel_ned_m_s[2]) < 0.15
     assert s.last["HEARTBEAT"].custom_mode == 20
+
+
+# 25. Entering FOLLOW (ArduCopter/mode_follow.cpp ModeFollow::init, flight_mode.cpp set_mode
+# "init failed", mode.h ModeFollow::allows_arming false; PX4: Follow Me only in flight)
+def test_follow_entry_per_profile():
+    s = Stack("ardupilot")
+    s.run(0.5)
+    ack, out = s.cmd(176, 1, 23)
+    assert ack.result == M.MAV_RESULT_FAILED
+    assert texts(out) == [(M.MAV_SEVERITY_WARNING, "Set FOLL_ENABLE = 1"),
+                          (M.MAV_SEVERITY_WARNING, "Mode change to FOLLOW failed: init failed")]
+    s.session.params.set("FOLL_ENABLE", 1)
+    assert s.cmd(176, 1, 23)[0].result == M.MAV_RESULT_ACCEPTED          # landed, disarmed: entered
+    assert s.last["HEARTBEAT"].custom_mode == 23
+    ack, out = s.cmd(400, 1)
+    assert ack.result == M.MAV_RESULT_FAILED and "Arm: FOLLOW mode not armable" in [t for _, t in texts(out)]
+    p = Stack("px4")
+    p.run(0.5)
+    ack, out = p.cmd(176, 1, 4, 8)                                       # AUTO / FOLLOW_TARGET
+    assert ack.result == M.MAV_RESULT_TEMPORARILY_REJECTED
+    assert "Follow needs the vehicle flying" in [t for _, t in texts(out)]
