@@ -65,6 +65,32 @@ def test_px4_orbit_flies_the_circle_facing_the_centre():
     assert s.last["HEARTBEAT"].custom_mode == px4_custom_mode(3, 1)         # POSCTL / ORBIT
 
 
+def test_orbit_yaw_behaviour_5_keeps_the_one_flown():
+    """ORBIT_YAW_BEHAVIOUR_UNCHANGED (5), as PX4's FlightTaskOrbit::applyCommandParameters
+    (src/modules/flight_mode_manager/tasks/Orbit/FlightTaskOrbit.cpp): a first orbit takes
+    MC_ORBIT_YAW_MOD, a new orbit while orbiting keeps the behaviour being flown."""
+    s = _flying("px4")
+    centre = (20.0, 0.0)
+
+    def off_tangent():
+        st = s.session.commander.status()
+        n, e, _ = st.pos_ned_m
+        tangent = math.atan2(e - centre[1], n - centre[0]) + math.pi / 2      # clockwise
+        return abs(frames.wrap_pi(st.yaw_rad - tangent))
+
+    s.session.params.set("MC_ORBIT_YAW_MOD", 3)                              # front along the tangent
+    assert _orbit_int(s, 10.0, 3.0, 5, centre, 500.0).result == M.MAV_RESULT_ACCEPTED
+    s.run(25.0)
+    assert off_tangent() < math.radians(15), math.degrees(off_tangent())
+    s.session.params.set("MC_ORBIT_YAW_MOD", 0)                              # would face the centre
+    assert _orbit_int(s, 14.0, 3.0, 5, centre, 500.0).result == M.MAV_RESULT_ACCEPTED
+    s.run(20.0)
+    assert off_tangent() < math.radians(15), math.degrees(off_tangent())     # still the tangent
+    assert _orbit_int(s, 14.0, 3.0, 0, centre, 500.0).result == M.MAV_RESULT_ACCEPTED
+    s.run(10.0)
+    assert abs(off_tangent() - math.pi / 2) < math.radians(15)               # 0: faces the centre
+
+
 def test_orbit_refusals():
     s = Stack("px4")
     s.run(0.5)

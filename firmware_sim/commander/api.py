@@ -137,10 +137,11 @@ class CommanderAPI(Protocol):
         modes/follow.py, reads FOLLOW_TARGET only)."""
 
     def orbit(self, centre_ned_m: tuple[float, float] | None, radius_m: float, speed_m_s: float | None,
-              yaw_behaviour: int, down_m: float | None) -> str | None:
+              yaw_behaviour: int | None, down_m: float | None) -> str | None:
         """MAV_CMD_DO_ORBIT: CIRCLE round a centre [m; NED about the origin; None: here] at a
         radius [m; positive clockwise], tangential speed [m/s; None: the default] and
-        altitude [m down; None: the current one]."""
+        altitude [m down; None: the current one]; yaw_behaviour ORBIT_YAW_BEHAVIOUR 0..4,
+        None for 5, UNCHANGED (the orbit being flown's, else the vehicle default)."""
 
     # --- home, fence ---------------------------------------------------------------------
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> str | None:

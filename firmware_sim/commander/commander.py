@@ -362,11 +362,12 @@ class Commander:
             cx, cy, _ = frames.paper_from_ned(centre_ned_m[0], centre_ned_m[1], 0.0)
         z = est.z_m if down_m is None else -down_m
         speed = 1.0 if speed_m_s is None else speed_m_s          # PX4's default orbit speed
+        if yaw_behaviour is None:        # UNCHANGED: the orbit flown's, else MC_ORBIT_YAW_MOD
+            flown = circle.orbit if self.mode == "CIRCLE" else None
+            yaw_behaviour = flown.yaw_behaviour if flown is not None else self.params["MC_ORBIT_YAW_MOD"]
         circle.set_orbit(Orbit((cx, cy), abs(radius_m), radius_m > 0, speed, z, int(yaw_behaviour)))
-        if self.mode == "CIRCLE":
-            circle.enter_with_orbit(self.ctx)
-            return None
-        self.arbiter.switch("CIRCLE", by=PILOT)
+        if self.mode != "CIRCLE":
+            self.arbiter.switch("CIRCLE", by=PILOT)
         return None
 
     # --- GUIDED targets (modes/guided.py) ----------------------------------------------

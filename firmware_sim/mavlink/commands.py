@@ -263,7 +263,7 @@ class Commands:
     def _orbit(self, c: Cmd) -> Outcome:
         """MAV_CMD_DO_ORBIT, PX4's Orbit (Commander.cpp -> FlightTaskOrbit): p1 radius [m,
         positive clockwise], p2 tangential speed [m/s; NaN: 1 m/s], p3 yaw behaviour
-        (ORBIT_YAW_BEHAVIOUR; NaN: front to the centre), p5/p6 the centre (NaN: here), p7
+        (ORBIT_YAW_BEHAVIOUR; NaN: front to the centre; 5, UNCHANGED: as flown), p5/p6 the centre (NaN: here), p7
         its altitude (NaN: the current one).  ArduCopter has no DO_ORBIT: its CIRCLE mode
         (7) circles at CIRCLE_RADIUS_M, entered as any mode."""
         if self._ep.identity.profile != "px4":
@@ -276,9 +276,11 @@ class Commands:
         speed = c.p2 if math.isfinite(c.p2) else None
         if speed is not None and not 0.0 < abs(speed) <= 100.0:
             return Outcome(DENIED, "orbit: bad velocity")
-        yaw = int(c.p3) if math.isfinite(c.p3) and 0 <= c.p3 <= 4 else 0
         if math.isfinite(c.p3) and not 0 <= c.p3 <= 5:
             return Outcome(DENIED, "orbit: bad yaw behaviour")
+        yaw = round(c.p3) if math.isfinite(c.p3) else 0
+        if yaw == R.ORBIT_YAW_BEHAVIOUR_UNCHANGED:
+            yaw = None                   # the commander keeps the current one (FlightTaskOrbit)
         status = self._ep.commander.status()
         n, e, d = global_target(c, status)
         centre = (n, e) if math.isfinite(n) and math.isfinite(e) else None

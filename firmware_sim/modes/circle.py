@@ -10,7 +10,11 @@ centre is CIRCLE_RADIUS_M ahead of the vehicle and the rate CIRCLE_RATE [deg/s, 
 clockwise] (libraries/AC_WPNav/AC_Circle.cpp init: the centre ahead of the stopping point).
 
 Yaw (ORBIT_YAW_BEHAVIOUR): 0 front to the centre, 1 the heading at entry, 2 uncontrolled
-(held), 3 front along the tangent.  Not armable (both autopilots), and entered only in flight.
+(held), 3 front along the tangent; 4 (RC controlled) is held as 2, and 5 (UNCHANGED) keeps
+the behaviour of the orbit being flown, or is MC_ORBIT_YAW_MOD for a first orbit (PX4's
+FlightTaskOrbit::applyCommandParameters; the commander resolves it).  Not armable (both
+autopilots), and entered only in flight.  CIRCLE_PX4_PARAMS is the px4 profile's table
+(MC_ORBIT_YAW_MOD, PX4's flight_mode_manager orbit parameters).
 """
 from __future__ import annotations
 
@@ -20,12 +24,19 @@ from typing import NamedTuple
 from firmware_sim.frames import wrap_pi
 from firmware_sim.modes.base import Mode, check_touchdown, ground_idle, pos_setpoint
 from firmware_sim.modes.context import ModeContext
+from firmware_sim.params import PARAM_TYPE_INT, ParamDef
 
 ORBIT_V_MAX_M_S = 10.0        # PX4's orbit speed limit
 ORBIT_A_MAX_M_S2 = 2.0        # and its centripetal acceleration limit
 RADIUS_MIN_M, RADIUS_MAX_M = 1.0, 2000.0
 ON_CIRCLE_M = 0.5             # the approach ends this close to the circle's point
 YAW_CENTRE, YAW_INITIAL, YAW_UNCONTROLLED, YAW_TANGENT = 0, 1, 2, 3
+
+CIRCLE_PX4_PARAMS: list[ParamDef] = [
+    ParamDef("MC_ORBIT_YAW_MOD", PARAM_TYPE_INT, YAW_CENTRE, "", 0, 4,
+             "Orbit: yaw behaviour of a first DO_ORBIT asking for 5 (unchanged): 0 front to the centre, "
+             "1 initial heading, 2 uncontrolled, 3 tangent, 4 RC (held)"),
+]
 
 
 class Orbit(NamedTuple):
@@ -55,8 +66,13 @@ class Circle(Mode):
         self.psi0 = 0.0
 
     def set_orbit(self, orbit: Orbit) -> None:
+        """A DO_ORBIT: fly to this circle first (before entry, or anew while orbiting)."""
         self.orbit = orbit
+        self._approach()
+
+    def _approach(self) -> None:
         self.phase = "approach"
+        self.v = 0.0
 
     def entry_reason(self, ctx: ModeContext) -> str | None:
         if not (ctx.armed and ctx.flight.flying):
@@ -74,17 +90,11 @@ class Circle(Mode):
             speed = abs(math.radians(rate)) * max(r, RADIUS_MIN_M)
             self.orbit = Orbit(centre, max(r, RADIUS_MIN_M), rate >= 0.0, max(speed, 0.1),
                                est.z_m, YAW_CENTRE)
-        self.phase = "approach"
-        self.v = 0.0
+        self._approach()
         self.psi0 = est.psi_rad
 
     def exit(self, ctx: ModeContext) -> None:
         self.orbit = None
-
-    def enter_with_orbit(self, ctx: ModeContext) -> None:
-        """A new DO_ORBIT while orbiting: fly to the new circle."""
-        self.phase = "approach"
-        self.v = 0.0
 
     def _point(self, o: Orbit, angle: float) -> tuple[float, float]:
         return o.centre_xy[0] + o.radius_m * math.cos(angle), o.centre_xy[1] + o.radius_m * math.sin(angle)

@@ -29,7 +29,7 @@ from firmware_sim.modes.alt_hold import AltHold
 from firmware_sim.modes.auto import Auto
 from firmware_sim.modes.base import Mode
 from firmware_sim.modes.brake import Brake
-from firmware_sim.modes.circle import Circle
+from firmware_sim.modes.circle import CIRCLE_PX4_PARAMS, Circle
 from firmware_sim.modes.follow import FOLLOW_PX4_PARAMS, Follow
 from firmware_sim.modes.follow_lead import FOLLOW_ARDUPILOT_PARAMS, FollowLead
 from firmware_sim.modes.guided import Guided
@@ -58,7 +58,7 @@ def mode_registry(profile: str = "ardupilot") -> dict[str, Mode]:
 
 
 def mode_params(profile: str = "ardupilot") -> list[ParamDef]:
-    """The parameters of the profile's own modes (ArduCopter's FOLL_*, PX4's FLW_TGT_*)."""
+    """The parameters of the profile's own modes (ArduCopter's FOLL_*; PX4's FLW_TGT_*, MC_ORBIT_YAW_MOD)."""
     if profile not in PROFILES:
         raise ValueError(f"unknown profile {profile!r}")
-    return list(FOLLOW_ARDUPILOT_PARAMS if profile == "ardupilot" else FOLLOW_PX4_PARAMS)
+    return list(FOLLOW_ARDUPILOT_PARAMS if profile == "ardupilot" else FOLLOW_PX4_PARAMS + CIRCLE_PX4_PARAMS)
