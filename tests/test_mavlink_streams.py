@@ -299,3 +299,16 @@ def test_diverged_or_nan_state_still_packs():
         assert len(of_type(out, "HEARTBEAT")) >= 2
         for msg_id in (148, 242, 245, 36, 105, 83, 85):
             rig.cmd(mavlink.MAV_CMD_REQUEST_MESSAGE, msg_id)
+
+
+def test_a_message_the_profiles_autopilot_never_sends_stays_unsent_when_asked_to_stream():
+    """streams.py: StreamDef.profiles (streamed unasked) and on_request (only when asked) say
+    which autopilot sends what; PX4 has no EKF_STATUS_REPORT, whatever the interval asked."""
+    px4 = Rig(profile="px4")
+    px4.cmd(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT, 100_000)
+    px4.cmd(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS, 100_000)
+    got = rates(px4.run(2.0), 2.0)
+    assert "EKF_STATUS_REPORT" not in got and got["ESTIMATOR_STATUS"] >= 9
+    ardu = Rig()
+    ardu.cmd(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_HOME_POSITION, 100_000)
+    assert rates(ardu.run(2.0), 2.0)["HOME_POSITION"] >= 9                 # on request: it streams

@@ -35,7 +35,7 @@ from firmware_sim.mavlink.missions import Missions
 from firmware_sim.mavlink.outbox import SEVERITY_CRITICAL, SEVERITY_ERROR, SEVERITY_WARNING, Outbox
 from firmware_sim.mavlink.params_protocol import ParamProtocol, capability as params_capability
 from firmware_sim.mavlink.setpoints import Setpoints
-from firmware_sim.mavlink.streams import StreamScheduler
+from firmware_sim.mavlink.streams import StreamScheduler, sent_by
 
 STATE_CHECK_US = 10_000        # arming/mode changes made by the firmware itself show this fast
 NEVER = 2 ** 62
@@ -62,11 +62,6 @@ class Sender(NamedTuple):
     peer: object          # the transport's id for the client
     sysid: int
     compid: int
-
-
-def _nothing(_status):
-    """A message this profile's autopilot does not send."""
-    return None
 
 
 class MavlinkEndpoint:
@@ -158,11 +153,11 @@ class MavlinkEndpoint:
             mavlink.MAVLINK_MSG_ID_FENCE_STATUS: telemetry.fence_status,
             mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self._autopilot_version,
             mavlink.MAVLINK_MSG_ID_RC_CHANNELS: lambda s: self.setpoints.rc_channels(s.t_us),
-            mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT:
-                telemetry.ekf_status_report if profile == "ardupilot" else _nothing,
-            mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS:
-                telemetry.estimator_status if profile == "px4" else _nothing,
+            mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT: telemetry.ekf_status_report,
+            mavlink.MAVLINK_MSG_ID_ESTIMATOR_STATUS: telemetry.estimator_status,
         }
+        # what this profile's autopilot never sends (streams.py StreamDef.profiles, on_request)
+        self._builders = {i: b for i, b in self._builders.items() if sent_by(i, profile)}
 
     @property
     def sysid(self) -> int:
@@ -320,8 +315,11 @@ class MavlinkEndpoint:
     def _build(self, msg_id: int, status):
         """The message, or None (nothing to say, or a snapshot it cannot be built from,
         e.g. an infinite angle from a diverged estimate: telemetry never stops the loop)."""
+        builder = self._builders.get(msg_id)
+        if builder is None:
+            return None                           # not sent by this profile's autopilot
         try:
-            return self._builders[msg_id](status)
+            return builder(status)
         except (ValueError, OverflowError, ZeroDivisionError) as exc:
             self.build_errors += 1
             self.last_handler_error = exc

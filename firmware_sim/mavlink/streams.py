@@ -28,6 +28,8 @@ class StreamDef(NamedTuple):
     default_hz: float
     group: int | None     # MAV_DATA_STREAM_* for REQUEST_DATA_STREAM (None: not in a group)
     profiles: tuple = BOTH  # the profiles whose autopilot streams it without being asked
+    on_request: tuple = ()  # and those whose autopilot sends it only when asked; other
+                            # profiles' autopilots never send it (sent_by)
 
 
 _DS = mavlink
@@ -55,7 +57,8 @@ STREAMS: tuple[StreamDef, ...] = (
     # PX4 streams HOME_POSITION (0.5 Hz); ArduPilot sends it when home is set and when asked
     # (GCS_Common.cpp MSG_HOME is in no stream group), so DroneKit sees no home until it
     # downloads the mission
-    StreamDef("HOME_POSITION", mavlink.MAVLINK_MSG_ID_HOME_POSITION, "SR_HOME_POS", 0.5, None, ("px4",)),
+    StreamDef("HOME_POSITION", mavlink.MAVLINK_MSG_ID_HOME_POSITION, "SR_HOME_POS", 0.5, None, ("px4",),
+              ("ardupilot",)),
     StreamDef("SERVO_OUTPUT_RAW", mavlink.MAVLINK_MSG_ID_SERVO_OUTPUT_RAW, "SR_SERVO_OUT", 2.0,
               _DS.MAV_DATA_STREAM_RC_CHANNELS),
     StreamDef("ATTITUDE_TARGET", mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET, "SR_ATT_TARGET", 2.0,
@@ -65,7 +68,7 @@ STREAMS: tuple[StreamDef, ...] = (
     StreamDef("HIGHRES_IMU", mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, "SR_HIGHRES_IMU", 2.0,
               _DS.MAV_DATA_STREAM_RAW_SENSORS),
     StreamDef("CURRENT_MODE", mavlink.MAVLINK_MSG_ID_CURRENT_MODE, "SR_CURRENT_MODE", 0.5, None),
-    # the estimator's health, each sent by its own profile (endpoint.py): ArduPilot streams
+    # the estimator's health, each sent by its own profile only: ArduPilot streams
     # EKF_STATUS_REPORT in EXTRA3, PX4 ESTIMATOR_STATUS in its default set
     StreamDef("EKF_STATUS_REPORT", mavlink.MAVLINK_MSG_ID_EKF_STATUS_REPORT, "SR_EKF_STATUS", 1.0,
               _DS.MAV_DATA_STREAM_EXTRA3, ("ardupilot",)),
@@ -79,6 +82,13 @@ STREAMS: tuple[StreamDef, ...] = (
               _DS.MAV_DATA_STREAM_EXTENDED_STATUS),
 )
 STREAM_BY_ID = {s.msg_id: s for s in STREAMS}
+
+
+def sent_by(msg_id: int, profile: str) -> bool:
+    """Whether the profile's autopilot sends this message at all (streamed or when asked);
+    a message that is no stream here is not this table's to refuse."""
+    s = STREAM_BY_ID.get(msg_id)
+    return s is None or profile in s.profiles + s.on_request
 
 
 def interval_from_hz(rate_hz: float) -> int:
