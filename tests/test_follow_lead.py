@@ -104,6 +104,8 @@ def test_follows_a_lead_driving_east_at_the_offset():
     assert lead.e > 170.0 and abs(d + 10.0) < 0.5
     assert abs(ve - 3.0) < 0.2 and abs(vn) < 0.2
     assert abs(frames.wrap_pi(yaw)) < math.radians(10)                      # FOLL_YAW_BEHAVE 1: faces it (north)
+    hb = s.last["HEARTBEAT"]                                                # GUIDED's controller: guided flag
+    assert hb.custom_mode == 23 and hb.base_mode & M.MAV_MODE_FLAG_GUIDED_ENABLED
 
 
 def test_offsets_relative_to_the_leads_heading():

@@ -43,7 +43,8 @@ ARDUCOPTER_MODE_NAMES = {
 # ArduCopter sets GUIDED_ENABLED while the horizontal position controller runs
 # (GCS_MAVLink_Copter.cpp: pos_control->NE_is_active()); earlier releases listed the modes.
 # mavquad reads it as: armed in one of the modes that fly the position controller.
-_ARDU_POSITION_MODES = frozenset({"LOITER", "POSHOLD", "GUIDED", "AUTO", "RTL", "BRAKE", "LAND"})
+_ARDU_POSITION_MODES = frozenset({"LOITER", "POSHOLD", "GUIDED", "AUTO", "RTL", "BRAKE", "LAND",
+                                  "FOLLOW"})   # FOLLOW flies GUIDED's velocity controller
 # PX4 (mavlink_messages.cpp, HEARTBEAT): per navigation state
 _PX4_FLAGS = {
     "STABILIZE": M.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | M.MAV_MODE_FLAG_STABILIZE_ENABLED,
