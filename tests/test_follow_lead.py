@@ -229,3 +229,42 @@ def test_foll_alt_type_reads_relative_alt_or_amsl():
         fly(s, 8.0, lead)
         (_, _, d), (_, _, vd), _ = state(s)
         assert (-d > 12.0 and vd < -0.5) if climbs else (abs(d + 10.0) < 0.3), (alt_type, d, vd)
+
+
+def test_follow_target_messages_lead_too_with_the_heading_of_their_attitude():
+    """AP_Follow::handle_follow_target_message: FOLLOW_TARGET counts as a lead report (alt
+    AMSL), its heading from attitude_q when est_capabilities bit 3 says so."""
+    s = airborne(FOLL_OFS_TYPE=1, FOLL_OFS_X=-10.0, FOLL_OFS_Z=-10.0, FOLL_YAW_BEHAVE=2)
+    lead = Client(sysid=7, compid=1, peer="ground station follow-me")
+    q = frames.quaternion_from_ned_euler(0.0, 0.0, math.radians(90.0))    # facing east
+    east = 10.0
+
+    def report():
+        lat, lon, _ = frames.global_from_ned(0.0, east, 0.0, *HOME)
+        lead.send(s.ep, lead.mav.follow_target_encode(s.t_us // 1000, 1 | 2 | 8, round(lat * 1e7),
+                                                      round(lon * 1e7), HOME[2], [0.0, 2.0, 0.0], [0.0] * 3,
+                                                      list(q), [0.0] * 3, [0.0] * 3, 0), s.t_us)
+    report()
+    follow(s)
+    for _ in range(400):
+        east += 0.2
+        report()
+        s.run(0.1)
+    (n, e, d), _, yaw = state(s)
+    assert abs(n) < 1.0 and abs(e - (east - 10.0)) < 1.0 and abs(d + 10.0) < 0.5, (n, e, east)
+    assert abs(frames.wrap_pi(yaw - math.radians(90.0))) < math.radians(5)
+
+
+def test_px4_follow_me_takes_no_global_position_int():
+    """PX4's Follow Me follows FOLLOW_TARGET only: a vehicle's GLOBAL_POSITION_INT is no target."""
+    s = Stack("px4")
+    s.run(0.5)
+    s.cmd(400, 1)
+    s.cmd(22, 0, 0, 0, NAN, NAN, NAN, HOME[2] + 5.0)
+    s.run(8.0)
+    lead = Lead(s, n=10.0, vn=2.0)
+    lead.send()
+    assert s.cmd(176, 1, 4, 8)[0].result == M.MAV_RESULT_ACCEPTED
+    fly(s, 10.0, lead)
+    (n, e, _), vel, _ = state(s)
+    assert math.hypot(n, e) < 0.5 and math.hypot(*vel[:2]) < 0.1                # holds

@@ -421,10 +421,7 @@ class MavlinkEndpoint:
     def _on_global_position_int(self, msg, sender, now_us):
         """Another system's GLOBAL_POSITION_INT: a lead vehicle for ArduCopter's FOLLOW
         (AP_Follow::handle_global_position_int_message): lat/lon [degE7], alt and
-        relative_alt [mm], vx/vy/vz [cm/s NED], hdg [cdeg; UINT16_MAX unknown].  Our own
-        system's are skipped, whatever the component (AP_Follow::should_handle_message)."""
-        if sender.sysid == self.identity.sysid:
-            return
+        relative_alt [mm], vx/vy/vz [cm/s NED], hdg [cdeg; UINT16_MAX unknown]."""
         vel = (msg.vx * 0.01, msg.vy * 0.01, msg.vz * 0.01)
         heading = math.radians(msg.hdg * 0.01) if msg.hdg <= 36000 else None
         self._lead_report("GLOBAL_POSITION_INT", sender, msg.lat, msg.lon, msg.alt * 1e-3, vel, heading,
@@ -432,8 +429,12 @@ class MavlinkEndpoint:
 
     def _lead_report(self, kind, sender, lat_e7, lon_e7, alt_m, vel, heading, above_home_m):
         """Both follow messages to the commander; a position of exactly 0, 0 (no fix) or off
-        the globe is dropped, as AP_Follow drops lat = lon = 0."""
+        the globe is dropped, as AP_Follow drops lat = lon = 0.  ArduPilot skips our own
+        system's, whatever the component (AP_Follow::should_handle_message); PX4 takes a
+        FOLLOW_TARGET from its own companion computer too."""
         if lat_e7 == 0 and lon_e7 == 0:
+            return
+        if self.personality.ardupilot and sender.sysid == self.identity.sysid:
             return
         lat, lon = lat_e7 * 1e-7, lon_e7 * 1e-7
         if not (abs(lat) <= 90.0 and abs(lon) <= 180.0 and math.isfinite(alt_m) and abs(alt_m) < 20_000.0):
