@@ -177,3 +177,35 @@ def test_mission_check_skips_long_holds_exactly(monkeypatch):
     assert skipped.hold_s == stepped.hold_s == pytest.approx(28.0)
     assert (skipped.time_s, skipped.horizontal_m, skipped.total_m, skipped.flown) == \
         (stepped.time_s, stepped.horizontal_m, stepped.total_m, stepped.flown)
+
+
+@pytest.mark.parametrize("mode", [0, 2, 5])      # STABILIZE, ALT_HOLD, LOITER (ArduCopter numbers)
+def test_yaw_stick_on_the_ground_does_not_wind_up_the_heading(mode):
+    """Landed and armed with the yaw stick held full right for 3 s, then the throttle up: the
+    vehicle leaves the ground at the heading it sat at, not 3 s x PILOT_Y_RATE round (as
+    ArduCopter, which resets the yaw target while landed: Mode::make_safe_ground_handling)."""
+    from support.stack import Stack
+    s = Stack("ardupilot")
+    s.run(0.5)
+    assert s.cmd(176, 1, mode)[0].result == M.MAV_RESULT_ACCEPTED
+
+    def sticks(z, r):
+        s.send(s.gcs.mav.manual_control_encode(1, 0, 0, z, r, 0))
+    psi0 = s.vehicle.plant.state[8]            # the paper's psi [rad]
+    for _ in range(5):
+        sticks(0, 0)
+        s.run(0.1)
+    assert s.cmd(400, 1)[0].result == M.MAV_RESULT_ACCEPTED
+    for _ in range(30):                        # 3 s, throttle low, yaw full right
+        sticks(0, 1000)
+        s.run(0.1)
+    assert abs(s.vehicle.plant.state[8] - psi0) < math.radians(2)      # sat still on the ground
+    for _ in range(30):                        # throttle up, yaw centred
+        sticks(800, 0)
+        s.run(0.1)
+    assert s.vehicle.plant.state[2] > 0.5                               # airborne
+    assert abs(s.vehicle.plant.state[8] - psi0) < math.radians(5)
+    for _ in range(10):                        # the same stick in the air turns it
+        sticks(500, 1000)
+        s.run(0.1)
+    assert abs(s.vehicle.plant.state[8] - psi0) > math.radians(20)
