@@ -31,6 +31,7 @@ import dataclasses
 import glob
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -52,30 +53,81 @@ class Example:
     timeout_s: float = 240.0
     run: tuple[str, ...] = ()           # extra `mavquad run` options
     stdin: str = ""                     # what the program reads from its standard input
+    # A program that never ends by itself (a telemetry printing loop) runs for budget_s and
+    # is stopped; it is OK when, by then, its output holds `expect` (a regex) at least
+    # expect_n times: still printing the right data when stopped.
+    budget_s: float | None = None
+    expect: str = ""
+    expect_n: int = 1
+    # The program connects to a mavsdk_server it expects to be running already
+    # (System(mavsdk_server_address="localhost", port=50051)): the runner starts one on
+    # udpin://0.0.0.0:14540, as MAVSDK-Python's README says to.
+    server: bool = False
+    files: tuple[tuple[str, str], ...] = ()   # (name, text) written to {tmp} for its args
+    # A program whose demand neither mavquad nor PX4 SITL can meet (the vehicle turned by
+    # hand, a file only a Pixhawk with an IO board has): XFAIL when its output holds
+    # this regex (the refusal it gets), FAIL otherwise.
+    xfail: str = ""
+    why: str = ""
+    tlog_has: str = ""                  # a message type the vehicle's tlog must hold from the client
+    workdir: bool = False               # run in a fresh directory (it writes files to its cwd)
 
 
 FLY = Example(flies=True)
 RUNS = Example()
 
 # Every program in the folder is either run (its expectation) or skipped (the reason).
+def _loop(expect: str, n: int = 3, budget_s: float = 20.0) -> Example:
+    return Example(budget_s=budget_s, expect=expect, expect_n=n)
+
+
+UPLOAD_PARAMS = "# a QGC .params file (tab-separated) for upload_params.py\n" \
+    "1\t1\tMIS_TAKEOFF_ALT\t3.5\t9\n1\t1\tMPC_XY_VEL_MAX\t8.0\t9\n" \
+    "1\t1\tCOM_DISARM_PRFLT\t12\t6\n"
+
 MAVSDK_GRPC = {
-    "all_params.py": RUNS, "calibration.py": RUNS, "do_orbit.py": FLY,
+    "all_params.py": Example(expect=r"MPC_XY_VEL_MAX: ", expect_n=1),
+    "calibration.py": Example(xfail=r"CalibrationError: FAILED.*calibrate_accelerometer",
+                              why="the accelerometer calibration needs the vehicle turned "
+                                  "by hand (PX4 SITL fails it too: 'timeout: no motion')",
+                              timeout_s=60.0),
+    "do_orbit.py": FLY,
     "failure_injection.py": Example(flies=True, lands=False),
-    "firmware_version.py": RUNS, "follow_me_example.py": FLY,
-    "ftp_download_file.py": Example(args=("@PARAM/param.pck", "{tmp}", "--use-burst")),
-    "ftp_list_dir.py": Example(args=("@PARAM",)),
-    "geofence.py": RUNS, "goto.py": FLY, "highres_imu.py": RUNS,
-    "logfile_download.py": RUNS, "manual_control.py": FLY,
-    "mavlink_direct_receive.py": RUNS, "mavlink_direct_send.py": RUNS,
+    "firmware_version.py": Example(expect=r"flight_sw_major: 1, flight_sw_minor: 15"),
+    "follow_me_example.py": FLY,
+    # both talk to a mavsdk_server the user started (their serial:// address is unused)
+    "ftp_download_file.py": Example(server=True, xfail=r"FtpError: FILE_DOES_NOT_EXIST",
+                                    why="/etc/extras/px4_io-v2_default.bin is the IO "
+                                        "coprocessor's firmware of a Pixhawk with a px4io "
+                                        "board (not in PX4 SITL either)", timeout_s=60.0),
+    "ftp_list_dir.py": Example(server=True, expect=r"directory list .*Dlog.*Dscratch"),
+    "geofence.py": RUNS, "goto.py": FLY,
+    "highres_imu.py": _loop(r"HIGHRES_IMU \(105\)\nTime \(us\): \d+\nX Acceleration", 50),
+    "logfile_download.py": Example(expect=r"Downloading: log 0 .*\n.*100 %", workdir=True),
+    "manual_control.py": FLY,
+    "mavlink_direct_receive.py": _loop(r"ATTITUDE from 1/1:", 20),
+    "mavlink_direct_send.py": Example(expect=r"Sending airspeed 19", tlog_has="AIRSPEED"),
     "mission.py": FLY, "mission_import.py": Example(flies=True),
     "mission_raw.py": RUNS,
     "offboard_attitude.py": FLY, "offboard_position_ned.py": FLY,
     "offboard_position_velocity_ned.py": FLY, "offboard_velocity_body.py": FLY,
-    "offboard_velocity_ned.py": FLY, "send_status_message.py": RUNS, "shell.py": RUNS,
-    "show_debug_output.py": RUNS, "takeoff_and_land.py": FLY, "telemetry.py": RUNS,
-    "telemetry_flight_mode.py": RUNS, "telemetry_is_armed_is_in_air.py": RUNS,
-    "telemetry_status_text.py": RUNS, "telemetry_takeoff_and_land.py": FLY,
-    "tune.py": RUNS, "upload_params.py": RUNS,
+    "offboard_velocity_ned.py": FLY,
+    "send_status_message.py": Example(tlog_has="STATUSTEXT"),
+    # its run() returns right after printing the prompt (the stdin reader it adds never
+    # runs): the program's end is "nsh> "; what it would type is given anyway
+    "shell.py": Example(stdin="ver all\n", expect=r"nsh> ", timeout_s=60.0),
+    # it connects to an invalid URL on purpose and prints what mavsdk_server logs
+    "show_debug_output.py": Example(expect=r"Unknown protocol"),
+    "takeoff_and_land.py": FLY,
+    "telemetry.py": _loop(r"Position: \[latitude_deg: 47\.39774"),
+    "telemetry_flight_mode.py": _loop(r"FlightMode: HOLD"),
+    "telemetry_is_armed_is_in_air.py": _loop(r"Is_armed: False", 1),
+    "telemetry_status_text.py": _loop(r"-- Connected to drone!", 1, budget_s=10.0),
+    "telemetry_takeoff_and_land.py": FLY,
+    "tune.py": Example(expect=r"Tune played", tlog_has="PLAY_TUNE_V2"),
+    "upload_params.py": Example(args=("udpin://0.0.0.0:14540", "{tmp}/upload.params"),
+                                files=(("upload.params", UPLOAD_PARAMS),),
+                                expect=r"Params uploaded!"),
 }
 MAVSDK_GRPC_SKIPPED = {
     "camera.py": "camera", "camera_params.py": "camera", "gimbal.py": "gimbal",
@@ -133,16 +185,20 @@ def isolated_prefix() -> list[str]:
     return ["unshare", "-n", "sh", "-c", 'ip link set lo up && exec "$@"', "sh"]
 
 
-def vehicle_record(tlog_dir: str) -> dict:
-    """What the vehicle did, from its own .tlog: armed, highest altitude, how it ended."""
+def vehicle_record(tlog_dir: str, client_type: str = "") -> dict:
+    """What the vehicle did, from its own .tlog: armed, highest altitude, how it ended;
+    whether it received a `client_type` message from the program."""
     from pymavlink import mavutil
     rec = {"armed": False, "max_alt_m": 0.0, "end_armed": None, "end_landed": None,
-           "modes": []}
+           "modes": [], "tlog_has": False}
+    types = ["HEARTBEAT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE"] + \
+        ([client_type] if client_type else [])
     for path in sorted(glob.glob(os.path.join(tlog_dir, "*.tlog"))):
-        log = mavutil.mavlink_connection(path)
-        while (m := log.recv_match(type=["HEARTBEAT", "GLOBAL_POSITION_INT",
-                                         "EXTENDED_SYS_STATE"])) is not None:
+        log = mavutil.mavlink_connection(path, dialect="all")
+        while (m := log.recv_match(type=types)) is not None:
             if m.get_srcSystem() != 1 or m.get_srcComponent() != 1:
+                if m.get_type() == client_type:
+                    rec["tlog_has"] = True
                 continue                              # the client's own messages
             kind = m.get_type()
             if kind == "HEARTBEAT":
@@ -173,38 +229,62 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
                                stdout=open(vehicle_log, "w"), stderr=subprocess.STDOUT)
     time.sleep(1.5)
     env = dict(os.environ)
+    server = None
     if client == "mavsdk-grpc":
         alias = os.path.join(work, "alias")
         os.mkdir(alias)
         with open(os.path.join(alias, "sitecustomize.py"), "w") as f:
             f.write(ALIAS)
         env["PYTHONPATH"] = os.pathsep.join([alias, env.get("PYTHONPATH", "")])
+        if ex.server:
+            import mavsdk_grpc
+            binary = os.path.join(os.path.dirname(mavsdk_grpc.__file__), "bin", "mavsdk_server")
+            server = subprocess.Popen([binary, "-p", "50051", "udpin://0.0.0.0:14540"],
+                                      stdout=open(os.path.join(logs, _stem(name) + ".server.log"), "w"),
+                                      stderr=subprocess.STDOUT, start_new_session=True)
+            time.sleep(2.0)
+    for fname, text in ex.files:
+        with open(os.path.join(work, fname), "w") as f:
+            f.write(text)
     args = [a.replace("{tmp}", work) for a in ex.args]
     path = os.path.join(folder, name)
+    cwd = os.path.dirname(path)
+    if ex.workdir:
+        cwd = os.path.join(work, "cwd")
+        os.mkdir(cwd)
     t0 = time.monotonic()
+    limit = ex.budget_s if ex.budget_s is not None else ex.timeout_s
+    # its own session, so that a stop ends the program and the mavsdk_server it started
+    prog = subprocess.Popen([sys.executable, path, *args], cwd=cwd, env=env, text=True,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True)
     try:
-        done = subprocess.run([sys.executable, os.path.basename(path), *args],
-                              cwd=os.path.dirname(path), env=env, input=ex.stdin, text=True,
-                              capture_output=True, timeout=ex.timeout_s)
-        rc, out = done.returncode, done.stdout + done.stderr
-    except subprocess.TimeoutExpired as e:
-        rc = "timeout"
-        out = (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) \
-            else (e.stdout or "")
+        out, _ = prog.communicate(ex.stdin, timeout=limit)
+        rc = prog.returncode
+    except subprocess.TimeoutExpired:
+        os.killpg(prog.pid, signal.SIGKILL)
+        out, _ = prog.communicate()
+        rc = "stopped" if ex.budget_s is not None else "timeout"
     took = time.monotonic() - t0
+    out = out or ""
     with open(os.path.join(logs, _stem(name) + ".log"), "w") as f:
         f.write(out)
     if rc == 0 and ex.flies and ex.lands:      # a program may end on "land" and not wait
         _wait_for(vehicle_log, "] disarmed in ", SETTLE_S)
+    if server is not None:
+        os.killpg(server.pid, signal.SIGKILL)
+        server.wait()
     vehicle.send_signal(signal.SIGINT)
     try:
         vehicle.wait(15)
     except subprocess.TimeoutExpired:
         vehicle.kill()
-    rec = vehicle_record(tlogs)
+    rec = vehicle_record(tlogs, ex.tlog_has)
+    for i, tlog in enumerate(sorted(glob.glob(os.path.join(tlogs, "*.tlog")))):
+        shutil.copy(tlog, os.path.join(logs, _stem(name) + (f".{i}" if i else "") + ".tlog"))
     shutil.rmtree(work, ignore_errors=True)
     return {"name": name, "rc": rc, "took_s": round(took, 1), **rec,
-            "verdict": verdict(ex, rc, rec), "tail": out.strip().splitlines()[-3:]}
+            "verdict": verdict(ex, rc, rec, out), "tail": out.strip().splitlines()[-3:]}
 
 
 def _wait_for(path: str, text: str, timeout_s: float) -> None:
@@ -216,14 +296,25 @@ def _wait_for(path: str, text: str, timeout_s: float) -> None:
         time.sleep(0.5)
 
 
-def verdict(ex: Example, rc, rec: dict) -> str:
-    if rc != 0:
+def verdict(ex: Example, rc, rec: dict, out: str = "") -> str:
+    if ex.xfail:
+        if re.search(ex.xfail, out):
+            return f"XFAIL ({ex.why})"
+        return f"FAIL (exit {rc}; expected /{ex.xfail}/)"
+    if ex.budget_s is not None:
+        if rc not in ("stopped", 0):
+            return f"FAIL (exit {rc} before its {ex.budget_s:.0f} s)"
+    elif rc != 0:
         return f"FAIL (exit {rc})"
+    if ex.expect and len(re.findall(ex.expect, out)) < ex.expect_n:
+        return f"FAIL (output has /{ex.expect}/ {len(re.findall(ex.expect, out))} of {ex.expect_n} times)"
+    if ex.tlog_has and not rec.get("tlog_has"):
+        return f"FAIL (no {ex.tlog_has} from the program in the vehicle's tlog)"
     if ex.flies and not (rec["armed"] and rec["max_alt_m"] >= CLIMB_M):
         return f"FAIL (vehicle did not fly: max {rec['max_alt_m']:.1f} m)"
     if ex.flies and ex.lands and not (rec["end_landed"] and rec["end_armed"] is False):
         return "FAIL (vehicle did not end landed and disarmed)"
-    return "OK"
+    return "OK" if rc == 0 else f"OK (printing for {ex.budget_s:.0f} s, then stopped)"
 
 
 def _stem(name: str) -> str:
@@ -272,9 +363,11 @@ def main() -> int:
                   flush=True)
     for n in sorted(skipped):
         print(f"{'skipped: needs ' + skipped[n]:<48} {n}")
-    ok = sum(r["verdict"] == "OK" for r in results)
-    print(f"{ok} of {len(results)} programs OK ({len(skipped)} skipped); logs in {logs}")
-    return 0 if ok == len(results) else 1
+    ok = sum(r["verdict"].startswith("OK") for r in results)
+    xfail = sum(r["verdict"].startswith("XFAIL") for r in results)
+    print(f"{ok} of {len(results)} programs OK, {xfail} XFAIL (a demand neither mavquad nor "
+          f"PX4 SITL can meet) ({len(skipped)} skipped); logs in {logs}")
+    return 0 if ok + xfail == len(results) else 1
 
 
 if __name__ == "__main__":

@@ -30,6 +30,9 @@ from firmware_sim.mavlink.calibration import Calibration
 from firmware_sim.mavlink.profile_params import PROFILE_PARAMS
 from firmware_sim.mavlink.commands import ACCEPTED, DENIED, REJECTED, Commands, Outcome
 from firmware_sim.mavlink.guided_item import guided_item
+from firmware_sim.mavlink import extra_messages
+from firmware_sim.mavlink.log_transfer import LogTransfer
+from firmware_sim.mavlink.shell import Shell
 from firmware_sim.mavlink.identity import Identity
 from firmware_sim.mavlink.missions import Missions
 from firmware_sim.mavlink.outbox import SEVERITY_CRITICAL, SEVERITY_ERROR, SEVERITY_WARNING, Outbox
@@ -98,6 +101,10 @@ class MavlinkEndpoint:
         self.ftp = FtpServer(build_tree(profile, self.param_protocol.wire_values, commander.mission,
                                         log_files, set_params=self._upload_params,
                                         mission_items=self._mission_items), profile)
+        # px4: the log download protocol over the same directory, and the MAVLink shell
+        self.log_transfer = LogTransfer(log_files, self.outbox) if profile == "px4" else None
+        self.shell = Shell(self.param_protocol, SW_VERSION[profile]) if profile == "px4" else None
+        self.tunes: list[tuple[int, str]] = []    # (format, tune) played, the last TUNES_KEPT
         self._setup_signing = setup_signing
         self._next_state_check_us = 0
         self._next_prearm_report_us = self.personality.PREARM_REPORT_PERIOD_US
@@ -133,7 +140,17 @@ class MavlinkEndpoint:
             "SETUP_SIGNING": self._on_setup_signing,
             "HEARTBEAT": self._on_heartbeat,
             "FOLLOW_TARGET": self._on_follow_target,
+            "PLAY_TUNE": self._on_play_tune,
+            "PLAY_TUNE_V2": self._on_play_tune,
         }
+        if profile == "px4":
+            self._dispatch.update({
+                "SERIAL_CONTROL": self._on_serial_control,
+                "LOG_REQUEST_LIST": self._on_log_request,
+                "LOG_REQUEST_DATA": self._on_log_request,
+                "LOG_REQUEST_END": self._on_log_request,
+                "LOG_ERASE": self._on_log_request,
+            })
         for kind in Missions.MESSAGE_TYPES:
             self._dispatch[kind] = self._on_mission
         self._builders = {
@@ -214,10 +231,15 @@ class MavlinkEndpoint:
         out.extend(self.param_protocol.poll(now_us))
         out.extend(self.missions.poll(now_us))
         out.extend(self.calibration.poll(now_us))
+        busy = False
+        if self.log_transfer is not None:
+            out.extend(self.log_transfer.poll())
+            out.extend(self.shell.poll())
+            busy = self.log_transfer.busy or self.shell.busy
         out.extend(self.outbox.take())            # STATUSTEXTs queued while building
         self._next_wake_us = min(self.streams.next_wake_us, self._next_state_check_us,
                                  self.param_protocol.next_wake_us(now_us), self.missions.next_wake_us,
-                                 self.calibration.next_wake_us)
+                                 self.calibration.next_wake_us, now_us if busy else NEVER)
         return out
 
     def _check_state(self, now_us: int, out: list):
@@ -411,6 +433,38 @@ class MavlinkEndpoint:
         pos = frames.ned_from_global(lat, lon, alt, *telemetry.origin_of(self.commander.status()))
         vel = tuple(float(v) for v in msg.vel) if msg.est_capabilities & 2 else (math.nan,) * 3
         self.commander.follow_target(pos, vel)
+
+    TUNES_KEPT = 16
+
+    def _on_play_tune(self, msg, sender, now_us):
+        """PLAY_TUNE (tune + tune2) and PLAY_TUNE_V2 (MAVSDK's Tune plugin): PX4 hands the
+        string to its tune player (mavlink_receiver.cpp handle_message_play_tune_v2, no
+        answer on the wire); mavquad has no buzzer, so it keeps the last TUNES_KEPT tunes
+        (`endpoint.tunes`) and the host's log shows them."""
+        if not self._for_us(msg):
+            return
+        if msg.get_type() == "PLAY_TUNE":
+            fmt, tune = extra_messages.TUNE_FORMAT_QBASIC1_1, msg.tune + msg.tune2
+        else:
+            fmt, tune = int(msg.format), msg.tune
+        self.tunes = (self.tunes + [(fmt, tune)])[-self.TUNES_KEPT:]
+
+    def _on_serial_control(self, msg, sender, now_us):
+        self.shell.handle(msg, sender)
+
+    def _on_log_request(self, msg, sender, now_us):
+        if not self._for_us(msg):
+            return
+        kind = msg.get_type()
+        if kind == "LOG_REQUEST_LIST":
+            self.log_transfer.request_list(msg, sender)
+        elif kind == "LOG_REQUEST_DATA":
+            self.log_transfer.request_data(msg, sender)
+        elif kind == "LOG_REQUEST_END":
+            self.log_transfer.request_end(msg, sender)
+        else:
+            self.outbox.statustext(self.log_transfer.erase(msg, sender), SEVERITY_WARNING,
+                                   now_us=now_us)
 
     def _on_rc_override(self, msg, sender, now_us):
         if self._for_us(msg):

@@ -36,6 +36,12 @@ class LogDirSource:
         out.sort()
         return out[:MAX_FILES]
 
+    def mtime(self, name: str) -> int:
+        """The file's modification time [s since 1970, UTC] (LOG_ENTRY.time_utc, as PX4)."""
+        if not _NAME.match(name):
+            raise FileNotFoundError(name)
+        return int(os.stat(self.directory / name, follow_symlinks=False).st_mtime)
+
     def read(self, name: str, offset: int, n: int) -> bytes:
         if not _NAME.match(name):
             raise FileNotFoundError(name)

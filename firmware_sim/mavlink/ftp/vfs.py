@@ -193,6 +193,10 @@ class FileSource(Protocol):
     def read(self, name: str, offset: int, n: int) -> bytes:
         """Up to n bytes of `name` from offset; OSError when it cannot."""
 
+    def mtime(self, name: str) -> int:
+        """Modification time of `name` [s since 1970, UTC]; OSError when it cannot
+        (the log download protocol's LOG_ENTRY.time_utc, log_transfer.py)."""
+
 
 class SourceArea(Area):
     """A flat, read-only view of a host FileSource."""
