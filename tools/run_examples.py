@@ -71,6 +71,8 @@ class Example:
     why: str = ""
     tlog_has: str = ""                  # a message type the vehicle's tlog must hold from the client
     workdir: bool = False               # run in a fresh directory (it writes files to its cwd)
+    produces: str = ""                  # a file (glob, in workdir) it must write: the tlog's first bytes
+    client_bug: str = ""                # why it fails in the client itself (a FAIL, said so)
 
 
 FLY = Example(flies=True)
@@ -87,7 +89,7 @@ UPLOAD_PARAMS = "# a QGC .params file (tab-separated) for upload_params.py\n" \
 
 MAVSDK_GRPC = {
     "all_params.py": Example(expect=r"MPC_XY_VEL_MAX: ", expect_n=1),
-    "calibration.py": Example(xfail=r"CalibrationError: FAILED.*calibrate_accelerometer",
+    "calibration.py": Example(xfail=r"CalibrationError: (FAILED|COMMAND_DENIED).*calibrate_accelerometer",
                               why="the accelerometer calibration needs the vehicle turned "
                                   "by hand (PX4 SITL fails it too: 'timeout: no motion')",
                               timeout_s=60.0),
@@ -100,10 +102,15 @@ MAVSDK_GRPC = {
                                     why="/etc/extras/px4_io-v2_default.bin is the IO "
                                         "coprocessor's firmware of a Pixhawk with a px4io "
                                         "board (not in PX4 SITL either)", timeout_s=60.0),
-    "ftp_list_dir.py": Example(server=True, expect=r"directory list .*Dlog.*Dscratch"),
+    # it prints the entries' object reprs: two of them (log/ and scratch/ of the px4 tree)
+    "ftp_list_dir.py": Example(server=True, expect=r"directory list ListDirectoryData: "
+                                                   r"\[entries: \[<[^>]+>, <[^>]+>\]\]"),
     "geofence.py": RUNS, "goto.py": FLY,
     "highres_imu.py": _loop(r"HIGHRES_IMU \(105\)\nTime \(us\): \d+\nX Acceleration", 50),
-    "logfile_download.py": Example(expect=r"Downloading: log 0 .*\n.*100 %", workdir=True),
+    # one log (the run's own tlog); its one chunk completes without a progress update, so
+    # the program prints no percentage: the file it wrote must be the tlog's first bytes
+    "logfile_download.py": Example(expect=r"Downloading: log 0 from \S+ to \./log-\S+\.ulog",
+                                   workdir=True, produces="log-*.ulog"),
     "manual_control.py": FLY,
     "mavlink_direct_receive.py": _loop(r"ATTITUDE from 1/1:", 20),
     "mavlink_direct_send.py": Example(expect=r"Sending airspeed 19", tlog_has="AIRSPEED"),
@@ -113,9 +120,14 @@ MAVSDK_GRPC = {
     "offboard_position_velocity_ned.py": FLY, "offboard_velocity_body.py": FLY,
     "offboard_velocity_ned.py": FLY,
     "send_status_message.py": Example(tlog_has="STATUSTEXT"),
-    # its run() returns right after printing the prompt (the stdin reader it adds never
-    # runs): the program's end is "nsh> "; what it would type is given anyway
-    "shell.py": Example(stdin="ver all\n", expect=r"nsh> ", timeout_s=60.0),
+    # its run() returns right after printing the prompt; the stdin reader it adds fires
+    # while asyncio.run() shuts down and calls Shell.send(command), which mavsdk_grpc 4.0.5
+    # defines as send(command, device): a TypeError, and the process never exits
+    # (/tmp/gm/repro_exit_hang.py reproduces it without mavquad)
+    "shell.py": Example(stdin="ver all\n", expect=r"nsh> ", timeout_s=60.0,
+                        client_bug="the example calls Shell.send(command); mavsdk_grpc "
+                                   "4.0.5 wants send(command, device), and the process "
+                                   "hangs at exit"),
     # it connects to an invalid URL on purpose and prints what mavsdk_server logs
     "show_debug_output.py": Example(expect=r"Unknown protocol"),
     "takeoff_and_land.py": FLY,
@@ -189,6 +201,7 @@ def vehicle_record(tlog_dir: str, client_type: str = "") -> dict:
     """What the vehicle did, from its own .tlog: armed, highest altitude, how it ended;
     whether it received a `client_type` message from the program."""
     from pymavlink import mavutil
+    import firmware_sim.mavlink.extra_messages  # noqa: F401 - PLAY_TUNE_V2 in the dialect
     rec = {"armed": False, "max_alt_m": 0.0, "end_armed": None, "end_landed": None,
            "modes": [], "tlog_has": False}
     types = ["HEARTBEAT", "GLOBAL_POSITION_INT", "EXTENDED_SYS_STATE"] + \
@@ -267,6 +280,14 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
         rc = "stopped" if ex.budget_s is not None else "timeout"
     took = time.monotonic() - t0
     out = out or ""
+    produced = None
+    if ex.produces:
+        made = sorted(glob.glob(os.path.join(cwd, ex.produces)))
+        tlog = sorted(glob.glob(os.path.join(tlogs, "*.tlog")))
+        if made and tlog:
+            with open(made[0], "rb") as f, open(tlog[0], "rb") as g:
+                body = f.read()
+                produced = len(body) if body and g.read(len(body)) == body else 0
     with open(os.path.join(logs, _stem(name) + ".log"), "w") as f:
         f.write(out)
     if rc == 0 and ex.flies and ex.lands:      # a program may end on "land" and not wait
@@ -283,6 +304,7 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
     for i, tlog in enumerate(sorted(glob.glob(os.path.join(tlogs, "*.tlog")))):
         shutil.copy(tlog, os.path.join(logs, _stem(name) + (f".{i}" if i else "") + ".tlog"))
     shutil.rmtree(work, ignore_errors=True)
+    rec["produced_bytes"] = produced
     return {"name": name, "rc": rc, "took_s": round(took, 1), **rec,
             "verdict": verdict(ex, rc, rec, out), "tail": out.strip().splitlines()[-3:]}
 
@@ -301,6 +323,8 @@ def verdict(ex: Example, rc, rec: dict, out: str = "") -> str:
         if re.search(ex.xfail, out):
             return f"XFAIL ({ex.why})"
         return f"FAIL (exit {rc}; expected /{ex.xfail}/)"
+    if ex.client_bug and rc != 0:
+        return f"FAIL (exit {rc}; client bug: {ex.client_bug})"
     if ex.budget_s is not None:
         if rc not in ("stopped", 0):
             return f"FAIL (exit {rc} before its {ex.budget_s:.0f} s)"
@@ -308,6 +332,8 @@ def verdict(ex: Example, rc, rec: dict, out: str = "") -> str:
         return f"FAIL (exit {rc})"
     if ex.expect and len(re.findall(ex.expect, out)) < ex.expect_n:
         return f"FAIL (output has /{ex.expect}/ {len(re.findall(ex.expect, out))} of {ex.expect_n} times)"
+    if ex.produces and not rec.get("produced_bytes"):
+        return f"FAIL (no {ex.produces} holding the vehicle's log bytes)"
     if ex.tlog_has and not rec.get("tlog_has"):
         return f"FAIL (no {ex.tlog_has} from the program in the vehicle's tlog)"
     if ex.flies and not (rec["armed"] and rec["max_alt_m"] >= CLIMB_M):
