@@ -28,7 +28,8 @@ ALLOWED = {
 # top-level firmware modules that build on packages below them: the facade (everything) and
 # the firmware's scheduler (the cascade it runs)
 FACADE = "firmware_sim.autopilot"
-EXTRA = {"firmware_sim.firmware": {"firmware_sim.control"}}
+EXTRA = {"firmware_sim.firmware": {"firmware_sim.control"},
+         "mavquad.__main__": {"mavquad.cli"}}      # `python -m mavquad` is the command
 # what the MAVLink layer may take from the commander: its seam, api.py, and the parameter
 # names it aliases per profile
 MAVLINK_FROM_COMMANDER = {"firmware_sim.commander.api", "firmware_sim.commander.param_defs"}

@@ -148,8 +148,14 @@ MAVSDK_GRPC_SKIPPED = {
     "px4_ev_automation.py": "external vision (a mocap / VIO source)",
     "px4_ev_automation_keyboard.py": "external vision (a mocap / VIO source), a keyboard",
 }
-MAVSDK_NATIVE = {"calibration.py": RUNS, "mission.py": FLY, "params.py": RUNS,
-                 "takeoff_and_land.py": FLY, "telemetry.py": RUNS}
+NATIVE_URL = "udpin://0.0.0.0:14540"
+MAVSDK_NATIVE = {
+    # it tries accel, gyro and mag and goes on after a refusal: accel and mag need the
+    # vehicle turned (docs/BEHAVIOUR.md row 13), the gyro calibration must succeed
+    "calibration.py": Example(expect=r"Calibrating gyro\.\.\.\n--- Calibration succeeded!"),
+    "mission.py": Example(flies=True, args=(NATIVE_URL,)),
+    "params.py": Example(args=(NATIVE_URL, "get_all"), expect=r"MPC_XY_VEL_MAX"),
+    "takeoff_and_land.py": FLY, "telemetry.py": RUNS}
 MAVSDK_NATIVE_SKIPPED = {"camera-client.py": "camera", "camera-server.py": "camera"}
 DK = dict(args=("--connect", "tcp:127.0.0.1:5760"), run=("--link", "tcpin:127.0.0.1:5760",
                                                          "--home", CMAC))

@@ -34,6 +34,9 @@ Modules, one job each:
 - guided_item.py     ArduPilot's guided waypoint (MISSION_ITEM with current = 2)
 - outbox.py          the send queue and STATUSTEXT (chunking, repeat hold-back)
 - param_defs.py      this layer's parameters (stream rates, list pace)
+- log_transfer.py    px4: LOG_REQUEST_* over the host's log directory (PX4's log handler)
+- shell.py           px4: the MAVLink shell (SERIAL_CONTROL), a minimal NuttShell
+- extra_messages.py  common messages pymavlink 2.4.50 lacks (PLAY_TUNE_V2), added to `all`
 """
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint, Sender
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
