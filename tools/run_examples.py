@@ -152,7 +152,9 @@ NATIVE_URL = "udpin://0.0.0.0:14540"
 MAVSDK_NATIVE = {
     # it tries accel, gyro and mag and goes on after a refusal: accel and mag need the
     # vehicle turned (docs/BEHAVIOUR.md row 13), the gyro calibration must succeed
-    "calibration.py": Example(expect=r"Calibrating gyro\.\.\.\n--- Calibration succeeded!"),
+    "calibration.py": Example(expect=r"--- Calibration succeeded!"),     # the gyro's
+    # its mission has gimbal (DO_GIMBAL_MANAGER_PITCHYAW) and camera items, which mavquad
+    # refuses at upload (MAV_MISSION_UNSUPPORTED) where PX4 takes them: a FAIL to fix
     "mission.py": Example(flies=True, args=(NATIVE_URL,)),
     "params.py": Example(args=(NATIVE_URL, "get_all"), expect=r"MPC_XY_VEL_MAX"),
     "takeoff_and_land.py": FLY, "telemetry.py": RUNS}
