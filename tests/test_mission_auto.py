@@ -166,3 +166,30 @@ def test_do_only_loop_holds_and_far_waypoint_brakes():
     assert c.mode == "BRAKE"                 # still holding where it was
     e = c.sample.estimate
     assert math.hypot(e.x_m, e.y_m) < 1.0
+
+
+@pytest.mark.parametrize("profile", ["ardupilot", "px4"])
+def test_camera_and_gimbal_items_are_accepted_and_passed_over(profile):
+    """MAVSDK's mission examples put DO_GIMBAL_MANAGER_PITCHYAW and IMAGE_START_CAPTURE between
+    waypoints (MAVSDK mission_impl.cpp); PX4 accepts them (mavlink_mission.cpp). mavquad has no
+    camera or gimbal: they are accepted and passed over, and do not stop the vehicle at the
+    waypoint before them."""
+    s = Stack(profile)
+    s.run(1.0)
+    items = [item(0, command=22, here=True, alt=10.0), item(1, 20.0, 0.0, frame=3),
+             item(2, command=1000, frame=2, p1=-45.0), item(3, command=2000, frame=2),
+             item(4, 20.0, 20.0, frame=3), item(5, command=2001, frame=2),
+             item(6, command=21, frame=3, alt=0.0, here=True)]
+    items = with_home(items) if profile == "ardupilot" else items
+    assert upload(s, items)[0].type == M.MAV_MISSION_ACCEPTED
+    auto = (1, 3) if profile == "ardupilot" else (1, 4, 4)        # AUTO / PX4's Mission
+    assert s.cmd(176, *auto)[0].result == M.MAV_RESULT_ACCEPTED
+    assert s.cmd(400, 1)[0].result == M.MAV_RESULT_ACCEPTED
+    c = s.session.commander
+    reached, _ = fly(s, 120.0, until=lambda: not c.armed)
+    assert not c.armed and c.land_detector.landed
+    first = 1 if profile == "ardupilot" else 0
+    nav = [seq - first for seq, _ in reached]
+    assert nav == [0, 1, 4, 6], nav                         # the NAV items, each reached once
+    e = c.sample.estimate                                   # landed at 20 m N, 20 m E
+    assert math.hypot(e.x_m - 20.0, e.y_m + 20.0) < 2.0, (e.x_m, e.y_m)   # paper frame: y west

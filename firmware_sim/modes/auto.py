@@ -31,6 +31,7 @@ check` flies it too (mavquad/io/mission_report.py), on a vehicle that follows it
 - DO_CHANGE_SPEED (param1 0/1 horizontal, 2/3 vertical; param2 m/s, <= 0 or NaN: no change),
   DO_JUMP (param1 seq, param2 repeats, -1: for ever), DO_SET_HOME (param1 1: here),
   CONDITION_YAW (param1 deg, param4 1: relative): done at once, then the next item.
+- Camera and gimbal items (nav/mission.py PAYLOAD_COMMANDS): passed over, as if done.
 - A mission whose last item is not LAND/RTL ends holding position in AUTO (BRAKE's hold);
   MISSION_CURRENT says COMPLETE.  MISSION_ITEM_REACHED goes out for each NAV item reached.
 """

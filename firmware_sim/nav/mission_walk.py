@@ -8,14 +8,14 @@ import math
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim.nav.mission import item_position_paper
+from firmware_sim.nav.mission import PAYLOAD_COMMANDS, item_position_paper
 
 M = mavlink
 MAX_ITEMS_PER_TICK = 16       # DO items executed in one tick (a DO_JUMP loop cannot hang it)
 GOTO = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_LOITER_TIME, M.MAV_CMD_NAV_LOITER_UNLIM)
 WAIT = (M.MAV_CMD_NAV_DELAY, M.MAV_CMD_CONDITION_DELAY)
 NAV_KINDS = GOTO + WAIT + (M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND, M.MAV_CMD_NAV_RETURN_TO_LAUNCH)
-SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW)   # do not end a leg
+SEE_THROUGH = (M.MAV_CMD_DO_CHANGE_SPEED, M.MAV_CMD_CONDITION_YAW, *PAYLOAD_COMMANDS)   # do not end a leg
 
 
 def item_position(it, origin: tuple[float, float, float], home_alt_m: float,
