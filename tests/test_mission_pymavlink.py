@@ -99,6 +99,7 @@ def test_run_mission_option_then_download(tmp_path):
         assert [m.command for m in got] == [16, 22, 16, 16, 16, 20]
         assert got[0].frame == 0 and got[2].x == round(rows[2][8] * 1e7)
         cur = recv(c, "MISSION_CURRENT")
-        assert cur.seq == 1 and cur.total == 6                                     # item 0 is home
+        # item 0 is home; nothing loaded before AUTO starts: seq 0 (AP_Mission.h get_current_nav_index)
+        assert cur.seq == 0 and cur.total == 6
     finally:
         rp.stop()
