@@ -2,14 +2,21 @@
 description) that feeds the MAVLink parameter protocol, the parameter file and the docs.
 
 A `ParamStore` holds the live values.  `set()` validates (finite, in range, integral for
-integer types) and on refusal keeps the old value and returns the reason; subscribers are
-called after every accepted change, so a gain set in flight acts at once.
+integer types, and the definition's `rule` where the range cannot say it all, e.g. a loop
+rate that must divide a second into whole microseconds and stay at or below another) and
+on refusal keeps the old value and returns the reason; subscribers are called after every
+accepted change, so a gain set in flight acts at once.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Mapping
+
+# A rule over several parameters (ParamDef.rule): rule(name, value, values) -> None if
+# `name = value` may be set while the others hold `values` (the store's values with the
+# candidate in), else the reason.  For what a range cannot say, e.g. POS_RATE_HZ <= ATT_RATE_HZ.
+Rule = Callable[[str, float, Mapping[str, float]], "str | None"]
 
 PARAM_TYPE_FLOAT = "float"
 PARAM_TYPE_INT = "int"
@@ -28,6 +35,7 @@ class ParamDef:
     max: float
     description: str
     reboot_required: bool = False
+    rule: Rule | None = None      # what the range cannot say (see Rule); the store runs it
 
     def __post_init__(self) -> None:
         if not 0 < len(self.name) <= MAX_NAME_LEN or not self.name.isascii():
@@ -114,7 +122,28 @@ class ParamStore:
         """None if `name = value` would be accepted, else the reason."""
         if name not in self._index:
             return f"unknown parameter {name!r}"
-        return self.definition(name).check(value)
+        d = self.definition(name)
+        reason = d.check(value)
+        if reason is None and d.rule is not None:
+            reason = d.rule(name, float(value), {**self._values, name: float(value)})
+        return reason
+
+    def _check_together(self, values: dict[str, float]) -> str | None:
+        """None if all of `values` may be set at once (each rule sees them all), else the
+        first reason."""
+        for name, value in values.items():
+            if name not in self._index:
+                return f"unknown parameter {name!r}"
+            reason = self.definition(name).check(value)
+            if reason is not None:
+                return reason
+        together = {**self._values, **{n: float(v) for n, v in values.items()}}
+        for name in values:
+            rule = self.definition(name).rule
+            reason = rule(name, together[name], together) if rule is not None else None
+            if reason is not None:
+                return reason
+        return None
 
     def set(self, name: str, value: float) -> float:
         """Set a value; raise ParamError (old value kept) when refused. Returns the value."""
@@ -131,14 +160,21 @@ class ParamStore:
         return v
 
     def update(self, values: dict[str, float]) -> list[str]:
-        """Set many values; all-or-nothing. Returns the names changed; raises ParamError."""
-        for name, value in values.items():
-            reason = self.check(name, value)
-            if reason is not None:
-                raise ParamError(reason)
+        """Set many values; all-or-nothing (rules judge the values together, so
+        ATT_RATE_HZ and POS_RATE_HZ may rise in one update). Returns the names changed;
+        raises ParamError."""
+        reason = self._check_together(values)
+        if reason is not None:
+            raise ParamError(reason)
         changed = [n for n, v in values.items() if self._values[n] != float(v)]
+        for name in changed:       # no rule is asked again half-way through
+            v = float(values[name])
+            if self.definition(name).type == PARAM_TYPE_INT:
+                v = float(round(v))
+            self._values[name] = v
         for name in changed:
-            self.set(name, values[name])
+            for cb in self._subscribers:
+                cb(name, self._values[name])
         return changed
 
     def reset_defaults(self) -> None:

@@ -27,6 +27,30 @@ def validate_rates(physics_hz: float, attitude_hz: float, position_hz: float) ->
                          f"({attitude_hz:g} Hz) <= physics ({physics_hz:g} Hz)")
 
 
+# The firmware's loops run on the host's physics tick (mavquad/sim/vehicle.py
+# DEFAULT_PHYSICS_HZ, 1 kHz), so no loop is faster: ATT_RATE_HZ's maximum.
+MAX_LOOP_HZ = 1000
+LOOP_RATES = ("ATT_RATE_HZ", "POS_RATE_HZ")     # attitude first: position <= attitude
+
+
+def loop_rate_rule(name: str, value: float, values) -> str | None:
+    """ParamDef.rule of ATT_RATE_HZ and POS_RATE_HZ: what validate_rates() asks at start,
+    asked when the value is set, so that no value the store holds stops the next start.
+    A period of whole microseconds (the rate divides 1,000,000: 10, 20, 25, 40, 50, 100,
+    125, 200, 250, 400, 500, 1000 Hz ...) and position <= attitude."""
+    try:
+        period_us(value)
+    except ValueError:
+        return (f"{name}: {value:g} Hz does not divide a second into whole microseconds "
+                f"(e.g. 50, 100, 200, 250, 400, 500 Hz)")
+    att, pos = values.get(LOOP_RATES[0]), values.get(LOOP_RATES[1])
+    if att is not None and pos is not None and pos > att:
+        if name == LOOP_RATES[0]:
+            return f"{name}: {value:g} Hz below POS_RATE_HZ {pos:g} (position rate <= attitude rate)"
+        return f"{name}: {value:g} Hz above ATT_RATE_HZ {att:g} (position rate <= attitude rate)"
+    return None
+
+
 class RateGroup:
     __slots__ = ("period_us", "next_due_us", "last_run_us")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.control.gains import TUNED, gain_param_names
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
+from firmware_sim.rate_group import MAX_LOOP_HZ, loop_rate_rule
 
 
 def _gain_defs() -> list[ParamDef]:
@@ -65,6 +66,12 @@ CASCADE_PARAMS: list[ParamDef] = _gain_defs() + [
     ParamDef("FRAME_IZZ", F, af.izz_kg_m2, "kg m^2", 1e-6, 100.0, "inertia about z (Table 3.1)"),
     ParamDef("MOT_TW_RATIO", F, af.thrust_to_weight, "", 1.05, 10.0,
              "thrust-to-weight ratio the mixer assumes (motor speed limit)"),
-    ParamDef("ATT_RATE_HZ", I, 400, "Hz", 10, 4000, "attitude loop rate", reboot_required=True),
-    ParamDef("POS_RATE_HZ", I, 50, "Hz", 1, 1000, "position loop rate", reboot_required=True),
+    # ranges and rule as the start-up check (rate_group.validate_rates): a whole-us period,
+    # position <= attitude <= the 1 kHz physics tick
+    ParamDef("ATT_RATE_HZ", I, 400, "Hz", 10, MAX_LOOP_HZ,
+             "attitude loop rate; must divide 1000000 (a whole-microsecond period) and be at "
+             "least POS_RATE_HZ", reboot_required=True, rule=loop_rate_rule),
+    ParamDef("POS_RATE_HZ", I, 50, "Hz", 1, MAX_LOOP_HZ,
+             "position loop rate; must divide 1000000 and be at most ATT_RATE_HZ",
+             reboot_required=True, rule=loop_rate_rule),
 ]

@@ -95,7 +95,12 @@ class Session:
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
         # the vehicle's rate check, before the firmware's rate groups are built from them
-        validate_rates(DEFAULT_PHYSICS_HZ, self.params["ATT_RATE_HZ"], self.params["POS_RATE_HZ"])
+        # (the table's ranges and rules hold the same: a value that breaks it was refused
+        # when set or loaded, so this is a one-line error, never a traceback)
+        try:
+            validate_rates(DEFAULT_PHYSICS_HZ, self.params["ATT_RATE_HZ"], self.params["POS_RATE_HZ"])
+        except ValueError as e:
+            raise SessionError(f"loop rates: {e}") from None
         self.autopilot = Autopilot(self.params, home, profile, sysid=sysid,
                                    on_reboot=self._land_at_home,
                                    save_params=self._save_params if params_path else None,

@@ -68,6 +68,7 @@ def _apply(store: ParamStore, parsed: pf.ParsedFile, sysid: int | None):
     if sysid is not None and parsed.vehicle_ids and parsed.vehicle_ids != {sysid}:
         ids = ", ".join(map(str, sorted(parsed.vehicle_ids)))
         warnings.append(f"{parsed.path}: saved from system id {ids}, this vehicle is {sysid}: read anyway")
+    waiting = []                # in range, refused by a rule over others (ParamDef.rule)
     for e in parsed.entries:
         where = f"{parsed.path}:{e.line}"
         if e.component != 1:
@@ -77,12 +78,30 @@ def _apply(store: ParamStore, parsed: pf.ParsedFile, sysid: int | None):
         if e.name not in store:
             unknown.append(e)
             continue
-        reason = store.check(e.name, e.value)
+        reason = store.definition(e.name).check(e.value)
         if reason is not None:
             warnings.append(f"{where}: {reason}; default kept")
             refused = True
             continue
+        if store.check(e.name, e.value) is not None:
+            waiting.append(e)
+            continue
         store.set(e.name, e.value)
+    # a rule may hold once the rest of the file is in (POS_RATE_HZ 500 before ATT_RATE_HZ
+    # 1000): retry until nothing more can be set; what is left cannot apply and is reported
+    while waiting:
+        left = [e for e in waiting if store.check(e.name, e.value) is not None]
+        for e in waiting:
+            if e not in left:
+                store.set(e.name, e.value)
+        if len(left) == len(waiting):
+            break
+        waiting = left
+    for e in waiting:
+        kept = ("default kept" if store[e.name] == store.definition(e.name).default
+                else f"{store[e.name]:g} kept")
+        warnings.append(f"{parsed.path}:{e.line}: {store.check(e.name, e.value)}; {kept}")
+        refused = True
     foreign = [e for e in unknown if e.component == 1]
     if foreign:
         names = ", ".join(e.name for e in foreign[:5]) + (", ..." if len(foreign) > 5 else "")
