@@ -371,3 +371,51 @@ def test_sensor_setup_complete_as_qgc_checks_it():
     px4.run(0.5)
     ids = _wire_params(px4, ["CAL_ACC0_ID", "CAL_GYRO0_ID", "CAL_MAG0_ID"])
     assert all(v != 0 for v in ids.values()), ids
+
+
+def _flying_at_5m(profile):
+    s = Stack(profile)
+    s.run(0.5)
+    if profile == "ardupilot":
+        s.cmd(176, 1, 4)                                              # GUIDED
+    assert s.cmd(400, 1)[0].result == M.MAV_RESULT_ACCEPTED
+    ack, _ = s.cmd(22, 0, 0, 0, NAN, NAN, NAN, 5.0 if profile == "ardupilot" else 488.0 + 5.0)
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    s.run(12.0)
+    assert abs(_up(s) - 5.0) < 0.5, _up(s)            # reached: within WP_RADIUS_M
+    return s
+
+
+def _up(s):
+    return -s.session.commander.status().pos_ned_m[2]
+
+
+# 27. NAV_TAKEOFF while flying (ArduCopter/takeoff.cpp Mode::do_user_takeoff: false unless
+# ap.land_complete, "can't takeoff again!" a comment only; GCS_MAVLink_Copter.cpp
+# handle_MAV_CMD_NAV_TAKEOFF: FAILED.  PX4 Commander.cpp VEHICLE_CMD_NAV_TAKEOFF: the mode
+# change to Takeoff, ACCEPTED in flight; navigator/takeoff.cpp set_takeoff_position: no
+# altitude -> the current one + MIS_TAKEOFF_ALT, below the vehicle -> "Already higher than
+# takeoff altitude", never down).  Before: a NaN altitude took both down to 2.5 m.
+def test_takeoff_while_flying():
+    s = _flying_at_5m("ardupilot")
+    before = _up(s)
+    for alt in (NAN, 2.5, 10.0):
+        ack, out = s.cmd(22, 0, 0, 0, NAN, NAN, NAN, alt)
+        assert ack.result == M.MAV_RESULT_FAILED and texts(out) == [], alt
+    s.run(5.0)
+    assert abs(_up(s) - before) < 0.2, (before, _up(s))             # held, not down to 2.5
+    assert s.last["HEARTBEAT"].custom_mode == 4
+
+    p = _flying_at_5m("px4")
+    before = _up(p)
+    ack, out = p.cmd(22, 0, 0, 0, NAN, NAN, NAN, NAN)                 # MIS_TAKEOFF_ALT 2.5 more
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    assert (M.MAV_SEVERITY_INFO, "Using default takeoff altitude: 2.5 m") in texts(out)
+    p.run(10.0)
+    assert abs(_up(p) - (before + 2.5)) < 0.5, (before, _up(p))     # from where it was
+    climbed = _up(p)
+    ack, out = p.cmd(22, 0, 0, 0, NAN, NAN, NAN, 488.0 + 2.0)          # 2 m: below the vehicle
+    assert ack.result == M.MAV_RESULT_ACCEPTED
+    assert (M.MAV_SEVERITY_CRITICAL, "Already higher than takeoff altitude") in texts(out)
+    p.run(5.0)
+    assert abs(_up(p) - climbed) < 0.2, (climbed, _up(p))           # stays, never descends

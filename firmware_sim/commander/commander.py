@@ -385,6 +385,9 @@ class Commander:
                                                 thrust_fraction, climb)
 
     def set_speed(self, horizontal_m_s, vertical_m_s) -> str | None:
+        for v, what in ((horizontal_m_s, "horizontal"), (vertical_m_s, "vertical")):
+            if v is not None and not math.isfinite(v):
+                return f"{what} speed not finite"
         for v, top, what in ((horizontal_m_s, 30.0, "horizontal"), (vertical_m_s, 10.0, "vertical")):
             if v is not None and math.isfinite(v) and v > top:
                 return f"{what} speed {v:g} m/s above {top:g}"

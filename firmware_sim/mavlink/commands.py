@@ -9,7 +9,10 @@
   Invalid parameters: DENIED; a commander refusal: TEMPORARILY_REJECTED; both with a
   STATUSTEXT giving the reason.
 - Unused parameters arrive as NaN (MAVSDK) or 0 (MAVProxy); both are read as "not given"
-  wherever 0 is not a meaningful value.
+  wherever 0 is not a meaningful value.  An infinite number is never "not given": a
+  command with +-inf in a parameter it reads is DENIED with the reason (never ACCEPTED
+  and ignored); NaN is refused too where MAVLink gives it no meaning (DO_CHANGE_SPEED's
+  speed: -1 and -2 are its markers).
 - Altitudes: COMMAND_INT says its frame; COMMAND_LONG NAV_TAKEOFF's param7 is relative to
   home for ardupilot and AMSL for px4 (as each autopilot reads it); other COMMAND_LONG
   positions (DO_REPOSITION, DO_SET_HOME) are AMSL.
@@ -76,6 +79,15 @@ def _same_params(a: Cmd, b: Cmd) -> bool:
 def _given(v: float) -> bool:
     """A latitude/longitude/altitude-like parameter that was set (not NaN, not 0)."""
     return math.isfinite(v) and v != 0.0
+
+
+def _infinite(c: Cmd, *names: str) -> str | None:
+    """The first of the named parameters that is +-inf (NaN is "not given"), or None."""
+    for name in names:
+        if math.isinf(getattr(c, name)):
+            return {"p1": "param1", "p2": "param2", "p3": "param3", "p4": "param4",
+                    "p5": "latitude", "p6": "longitude", "p7": "altitude"}[name]
+    return None
 
 
 def global_target(c: Cmd, status) -> tuple[float, float, float]:
@@ -218,14 +230,17 @@ class Commands:
         alt = c.p7
         if math.isinf(alt):
             return Outcome(DENIED, "take-off altitude not finite")
+        voice = self._ep.personality
         if math.isnan(alt) or alt == 0.0:            # MAVSDK's NaN, MAVProxy's 0: the parameter
-            return _commander(self._ep.commander.takeoff(None))
+            reason = self._ep.commander.takeoff(None)
+            return OK if reason is None else _refusal(voice.takeoff_refused(reason))
         amsl = c.frame in GLOBAL_AMSL or (c.frame is None and self._ep.identity.profile == "px4")
         if amsl:
             alt -= self._ep.commander.status().home_alt_m
         if not 0.0 < alt <= 10_000.0:
             return Outcome(DENIED, f"take-off altitude {alt:.1f} m above home refused")
-        return _commander(self._ep.commander.takeoff(alt))
+        reason = self._ep.commander.takeoff(alt)
+        return OK if reason is None else _refusal(voice.takeoff_refused(reason))
 
     def _set_mode(self, c: Cmd) -> Outcome:
         if not math.isfinite(c.p1) or not int(c.p1) & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
@@ -246,6 +261,9 @@ class Commands:
     def _reposition(self, c: Cmd) -> Outcome:
         if c.frame is not None and c.frame not in GLOBAL_AMSL + GLOBAL_REL:
             return Outcome(DENIED, f"reposition: frame {c.frame} not supported")
+        bad = _infinite(c, "p1", "p4", "p5", "p6", "p7")    # NaN: default speed, yaw, here
+        if bad:
+            return Outcome(DENIED, f"reposition: {bad} not finite")
         status = self._ep.commander.status()
         pos = global_target(c, status)
         if any(math.isfinite(v) and abs(v) > 100_000.0 for v in pos):
@@ -276,6 +294,9 @@ class Commands:
         speed = c.p2 if math.isfinite(c.p2) else None
         if speed is not None and not 0.0 < abs(speed) <= 100.0:
             return Outcome(DENIED, "orbit: bad velocity")
+        bad = _infinite(c, "p3", "p5", "p6", "p7")          # NaN: front to centre, here
+        if bad:
+            return Outcome(DENIED, f"orbit: {bad} not finite")
         if math.isfinite(c.p3) and not 0 <= c.p3 <= 5:
             return Outcome(DENIED, "orbit: bad yaw behaviour")
         yaw = round(c.p3) if math.isfinite(c.p3) else 0
@@ -293,7 +314,11 @@ class Commands:
 
     def _change_speed(self, c: Cmd) -> Outcome:
         kind, speed = c.p1, c.p2
-        if not math.isfinite(speed) or speed < 0:           # -1: no change, -2: default
+        if not math.isfinite(speed):          # the spec's markers are -1 and -2, not NaN
+            return Outcome(DENIED, "change speed: speed not finite")
+        if math.isinf(kind):
+            return Outcome(DENIED, "change speed: speed type not finite")
+        if speed < 0:                                       # -1: no change, -2: default
             return OK
         if speed > 100.0:
             return Outcome(DENIED, f"speed {speed:g} m/s refused")
@@ -410,6 +435,8 @@ class Commands:
                 self._ep.rebooted()
                 return Outcome(ACCEPTED, "rebooting")
             return Outcome(REJECTED, reason)
-        if action == 0.0 or not math.isfinite(action):
+        if math.isinf(action):
+            return Outcome(DENIED, "reboot: param1 not finite")
+        if action == 0.0 or math.isnan(action):
             return OK        # nothing asked of the autopilot (param2 is the companion)
         return Outcome(UNSUPPORTED)

@@ -116,6 +116,17 @@ class Personality:
             return Refusal(M.MAV_RESULT_FAILED, None, SEVERITY_CRITICAL)
         return Refusal(M.MAV_RESULT_TEMPORARILY_REJECTED, "Disarming denied: not landed", SEVERITY_CRITICAL)
 
+    def takeoff_refused(self, reason: str) -> Refusal:
+        """NAV_TAKEOFF refused by the flight logic.  ArduCopter: FAILED without a text
+        (GCS_MAVLink_Copter.cpp handle_MAV_CMD_NAV_TAKEOFF returns FAILED when
+        Mode::do_user_takeoff is false, e.g. not landed: "can't takeoff again!" is a code
+        comment, never sent); PX4: TEMPORARILY_REJECTED with the reason (Commander.cpp,
+        the mode change to Takeoff denied).  (PX4 never refuses one for flying: it takes
+        off from where it is, modes/guided.py.)"""
+        if self.ardupilot and getattr(reason, "key", None) == "flying":
+            return Refusal(M.MAV_RESULT_FAILED, None, M.MAV_SEVERITY_WARNING)
+        return Refusal(M.MAV_RESULT_TEMPORARILY_REJECTED, str(reason), M.MAV_SEVERITY_WARNING)
+
     # --- modes -------------------------------------------------------------------------
     def mode_refused(self, mode: str, reason: str) -> Refusal:
         """A mode switch the firmware refused (Copter::mode_change_failed)."""

@@ -24,7 +24,7 @@ from firmware_sim import frames
 from firmware_sim.modes.base import (LEASH_XY_M, LEASH_Z_M, Mode, check_touchdown, ground_idle,
                                      hold_here, liftoff, pos_setpoint)
 from firmware_sim.modes.context import NEVER_US, ModeContext
-from firmware_sim.types import AttitudeSetpoint, Estimate
+from firmware_sim.types import AttitudeSetpoint, Estimate, Reason
 
 TAKEOFF_TRIGGER_M = 0.5       # a GUIDED target this far above the vehicle takes off (PX4 style)
 PENDING_S = 1.0               # a target sent this long before the switch to GUIDED still counts
@@ -57,8 +57,9 @@ class Guided(Mode):
     name = "GUIDED"
     keeps_takeoff = True
 
-    def __init__(self, offboard: bool = False) -> None:
+    def __init__(self, offboard: bool = False, refuses_takeoff_in_flight: bool = False) -> None:
         self.offboard = offboard            # PX4's OFFBOARD rules (the px4 profile)
+        self.refuses_takeoff_in_flight = refuses_takeoff_in_flight   # ArduCopter's rule
         self.target = GuidedTarget()
         self.takeoff_xy = (0.0, 0.0)
         self.stream_t_us = NEVER_US         # the last streamed target (offboard loss)
@@ -103,20 +104,38 @@ class Guided(Mode):
             self._pending = (ctx.t_us, apply)
 
     def takeoff(self, ctx: ModeContext, alt_m: float | None) -> str | None:
-        if alt_m is None or math.isnan(alt_m) or alt_m == 0.0:   # unused param: NaN or 0
+        """NAV_TAKEOFF to `alt_m` above home (None, NaN or 0: PILOT_TKO_ALT_M).  In flight,
+        per profile: ArduCopter refuses (Mode::do_user_takeoff returns false unless
+        ap.land_complete: "can't takeoff again!"), the Reason key "flying"; PX4 takes off
+        from where it is and never descends (navigator/takeoff.cpp set_takeoff_position: no
+        altitude -> the current one + MIS_TAKEOFF_ALT, "Using default takeoff altitude";
+        one below the vehicle -> the current one, "Already higher than takeoff altitude")."""
+        default = alt_m is None or math.isnan(alt_m) or alt_m == 0.0   # unused param: NaN or 0
+        if default:
             alt_m = ctx.params["PILOT_TKO_ALT_M"]
         if not 0.0 < alt_m <= MAX_TAKEOFF_ALT_M:
             return f"take-off altitude {alt_m:g} m out of range (0, {MAX_TAKEOFF_ALT_M:g}]"
         if not ctx.armed:
             return "not armed"
+        flying = ctx.flight.flying
+        if flying and self.refuses_takeoff_in_flight:
+            return Reason("already flying", "flying")
+        est = ctx.est
+        target_z = ctx.home_pos[2] + alt_m
+        if flying:
+            if default:
+                target_z = est.z_m + alt_m
+                ctx.message(6, f"Using default takeoff altitude: {alt_m:.1f} m")
+            elif target_z < est.z_m:
+                target_z = est.z_m
+                ctx.message(2, "Already higher than takeoff altitude")
         if ctx.mode != self.name:        # a take-off needs no offboard stream (px4: Takeoff)
             ctx.request_mode(self.name)
-        est = ctx.est
         self.takeoff_xy = (est.x_m, est.y_m)
-        ctx.flight.takeoff_z = ctx.home_pos[2] + alt_m
-        if not ctx.flight.flying:
+        ctx.flight.takeoff_z = target_z
+        if not flying:
             liftoff(ctx, est)
-        ctx.message(6, f"Takeoff to {alt_m:.1f} m")
+        ctx.message(6, f"Takeoff to {target_z - ctx.home_pos[2]:.1f} m")
         return None
 
     def reposition(self, ctx: ModeContext, pos_ned_m, yaw_rad) -> str | None:
@@ -124,6 +143,8 @@ class Guided(Mode):
             return "not armed"
         if not ctx.flight.flying:
             return "not flying: take off first"
+        if any(math.isinf(v) for v in pos_ned_m) or (yaw_rad is not None and math.isinf(yaw_rad)):
+            return "reposition target not finite"        # NaN: keep that component
         cur = self._current_target(ctx)
         want = frames.paper_from_ned(*pos_ned_m)
         pos = tuple(w if math.isfinite(w) else c for w, c in zip(want, cur))

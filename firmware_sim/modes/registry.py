@@ -51,7 +51,7 @@ def mode_registry(profile: str = "ardupilot") -> dict[str, Mode]:
     ardupilot = profile == "ardupilot"
     brake = Brake()
     brake.armable = not ardupilot            # ArduCopter's ModeBrake::allows_arming is false; PX4 arms in Hold
-    modes = (Stabilize(), AltHold(), Loiter(), PosHold(), Guided(offboard=not ardupilot),
+    modes = (Stabilize(), AltHold(), Loiter(), PosHold(), Guided(offboard=not ardupilot, refuses_takeoff_in_flight=ardupilot),
              Auto(arming_needs_option=ardupilot), Rtl(), Land(), brake, Circle(), GuidedNoGps(),
              FollowLead() if ardupilot else Follow())
     return {m.name: m for m in modes}
