@@ -390,7 +390,7 @@ def _up(s):
     return -s.session.commander.status().pos_ned_m[2]
 
 
-# 27. NAV_TAKEOFF while flying (ArduCopter/takeoff.cpp Mode::do_user_takeoff: false unless
+# 30. NAV_TAKEOFF while flying (ArduCopter/takeoff.cpp Mode::do_user_takeoff: false unless
 # ap.land_complete, "can't takeoff again!" a comment only; GCS_MAVLink_Copter.cpp
 # handle_MAV_CMD_NAV_TAKEOFF: FAILED.  PX4 Commander.cpp VEHICLE_CMD_NAV_TAKEOFF: the mode
 # change to Takeoff, ACCEPTED in flight; navigator/takeoff.cpp set_takeoff_position: no
