@@ -109,11 +109,15 @@ class Commander:
     def _wire_context(self) -> None:
         """What the modes may ask of the commander and its components."""
         ctx = self.ctx
-        ctx.request_mode = lambda name: self.arbiter.switch(name, by=self.arbiter.active)
+        self._wire_request_mode()
         ctx.set_home = self.set_home
         ctx.set_home_current = self.set_home_current
         ctx.enabled_fence = self.fence_monitor.enabled_fence
         ctx.rtl_z_cap = self.fence_monitor.rtl_z_cap
+
+    def _wire_request_mode(self) -> None:
+        """A mode's own request: the switch is that mode's hand-over."""
+        self.ctx.request_mode = lambda name: self.arbiter.switch(name, by=self.arbiter.active)
 
     def attach(self, firmware) -> None:
         """Command this Firmware (and become its setpoint source)."""
@@ -318,7 +322,17 @@ class Commander:
         return None
 
     def takeoff(self, alt_m: float | None) -> str | None:
-        return self._guided_now().takeoff(self.ctx, alt_m)
+        return self._commanded(lambda: self._guided_now().takeoff(self.ctx, alt_m))
+
+    def _commanded(self, step: Callable[[], str | None]) -> str | None:
+        """Run a command's step on a mode: a mode switch it makes (GUIDED for a take-off or a
+        reposition) is the command's (owner PILOT), not the mode's own hand-over."""
+        ctx = self.ctx
+        ctx.request_mode = lambda name: self.arbiter.switch(name, by=PILOT)
+        try:
+            return step()
+        finally:
+            self._wire_request_mode()
 
     def land(self) -> str | None:
         return self.set_mode("LAND")
@@ -372,7 +386,7 @@ class Commander:
 
     # --- GUIDED targets (modes/guided.py) ----------------------------------------------
     def reposition(self, pos_ned_m, yaw_rad) -> str | None:
-        return self._guided_now().reposition(self.ctx, pos_ned_m, yaw_rad)
+        return self._commanded(lambda: self._guided_now().reposition(self.ctx, pos_ned_m, yaw_rad))
 
     def set_position_target(self, pos_ned_m, vel_ned_m_s, acc_ned_m_s2, yaw_rad, yaw_rate_rad_s) -> str | None:
         return self._guided_now().set_position_target(self.ctx, pos_ned_m, vel_ned_m_s, acc_ned_m_s2,

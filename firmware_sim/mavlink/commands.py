@@ -12,7 +12,16 @@
   wherever 0 is not a meaningful value.
 - Altitudes: COMMAND_INT says its frame; COMMAND_LONG NAV_TAKEOFF's param7 is relative to
   home for ardupilot and AMSL for px4 (as each autopilot reads it); other COMMAND_LONG
-  positions (DO_REPOSITION, DO_SET_HOME) are AMSL.
+  positions (DO_REPOSITION, DO_SET_HOME) are AMSL.  The px4 profile reads DO_REPOSITION's
+  and DO_ORBIT's altitude as AMSL in COMMAND_INT too, whatever its frame: PX4's
+  mavlink_receiver.cpp handle_message_command_int copies z into param7 without looking at
+  the frame, and Navigator (navigator_main.cpp, DO_REPOSITION: rep->current.alt =
+  cmd.param7) and FlightTaskOrbit::applyCommandParameters (_center(2) = _global_local_alt0
+  - param7) read param7 as AMSL.  MAVSDK relies on it: its do_orbit sends the absolute
+  altitude in a COMMAND_INT left at the default frame GLOBAL_RELATIVE_ALT
+  (action_impl.cpp do_orbit_async; mavlink_command_sender.hpp CommandInt::frame).
+- COMMAND_INT x = y = INT32_MAX: no position given (MAVLink's COMMAND_INT; PX4 reads it as
+  NaN latitude and longitude).
 """
 from __future__ import annotations
 
@@ -28,6 +37,7 @@ from firmware_sim.mavlink.telemetry import global_position, origin_of
 
 RETRANSMIT_WINDOW_US = 3_000_000
 FORCE_CODES = (21196.0, 2989.0)       # MAVLink's magic force value and MAVProxy's
+INT32_MAX = 2**31 - 1
 
 R = mavlink
 ACCEPTED, DENIED, UNSUPPORTED = R.MAV_RESULT_ACCEPTED, R.MAV_RESULT_DENIED, R.MAV_RESULT_UNSUPPORTED
@@ -57,8 +67,10 @@ def cmd_from_message(msg) -> Cmd:
     if msg.get_type() == "COMMAND_LONG":
         return Cmd(msg.command, msg.param1, msg.param2, msg.param3, msg.param4, msg.param5,
                    msg.param6, msg.param7, None, msg.confirmation)
-    if msg.frame in GLOBAL_AMSL + GLOBAL_REL + (R.MAV_FRAME_GLOBAL_TERRAIN_ALT,
-                                                 R.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT):
+    if msg.x == INT32_MAX and msg.y == INT32_MAX:       # "no position" (PX4: NaN)
+        x = y = math.nan
+    elif msg.frame in GLOBAL_AMSL + GLOBAL_REL + (R.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                                                   R.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT):
         x, y = msg.x * 1e-7, msg.y * 1e-7
     elif msg.frame in LOCAL_FRAMES:
         x, y = msg.x * 1e-4, msg.y * 1e-4         # COMMAND_INT: local metres * 1e4
@@ -246,6 +258,7 @@ class Commands:
     def _reposition(self, c: Cmd) -> Outcome:
         if c.frame is not None and c.frame not in GLOBAL_AMSL + GLOBAL_REL:
             return Outcome(DENIED, f"reposition: frame {c.frame} not supported")
+        c = self._px4_amsl(c)
         status = self._ep.commander.status()
         pos = global_target(c, status)
         if any(math.isfinite(v) and abs(v) > 100_000.0 for v in pos):
@@ -260,16 +273,24 @@ class Commands:
                 return Outcome(REJECTED, reason)
         return _commander(self._ep.commander.reposition(pos, yaw))
 
+    def _px4_amsl(self, c: Cmd) -> Cmd:
+        """px4: a COMMAND_INT's z is AMSL whatever its frame says (module docstring)."""
+        if self._ep.identity.profile == "px4" and c.frame in GLOBAL_REL:
+            return c._replace(frame=R.MAV_FRAME_GLOBAL_INT)
+        return c
+
     def _orbit(self, c: Cmd) -> Outcome:
         """MAV_CMD_DO_ORBIT, PX4's Orbit (Commander.cpp -> FlightTaskOrbit): p1 radius [m,
         positive clockwise], p2 tangential speed [m/s; NaN: 1 m/s], p3 yaw behaviour
-        (ORBIT_YAW_BEHAVIOUR; NaN: front to the centre; 5, UNCHANGED: as flown), p5/p6 the centre (NaN: here), p7
-        its altitude (NaN: the current one).  ArduCopter has no DO_ORBIT: its CIRCLE mode
-        (7) circles at CIRCLE_RADIUS_M, entered as any mode."""
+        (ORBIT_YAW_BEHAVIOUR; NaN: front to the centre; 5, UNCHANGED: as flown), p5/p6 the
+        centre (NaN: here), p7 its altitude (AMSL whatever the frame, as PX4 reads it; NaN:
+        the current one).  ArduCopter has no DO_ORBIT: its CIRCLE mode (7) circles at
+        CIRCLE_RADIUS_M, entered as any mode."""
         if self._ep.identity.profile != "px4":
             return Outcome(UNSUPPORTED)
         if c.frame is not None and c.frame not in GLOBAL_AMSL + GLOBAL_REL:
             return Outcome(DENIED, f"orbit: frame {c.frame} not supported")
+        c = self._px4_amsl(c)
         r = c.p1
         if not (math.isfinite(r) and 1.0 <= abs(r) <= 1000.0):
             return Outcome(DENIED, "orbit: radius must be 1..1000 m")
