@@ -14,7 +14,15 @@ ports they bind (14540, 14550, 50051, 5760) never collide and `--jobs` can run s
 Verdict of a program: its exit status, and for a program that flies, the vehicle's own
 record (the .tlog of `mavquad run --log`): it armed, climbed at least CLIMB_M, and ended
 landed and disarmed (or, for programs that leave the vehicle flying, whatever the table
-says).  The programs' connection strings are theirs: MAVSDK's udpin://0.0.0.0:14540 is
+says), and the program's own expectation where the table has one (`check`: the orbit's
+radius and height, the goto target reached, the mode flown).  A program that runs until
+Ctrl-C (goto.py, manual_control.py: `while True`) gets SIGINT after `endless_s` seconds and
+is judged by what the vehicle did by then.  A program that raised an exception and then did
+not exit is reported as such: MAVSDK-Python's mavsdk_server log thread is not a daemon and
+the server is stopped only in System.__del__, which the traceback keeps from running, so
+such a program hangs at exit: SIGINT after timeout_s, reported as "hung at exit after ...".
+geofence.py always ends so: mavsdk_server 4.0.5 refuses its upload locally (INVALID_ARGUMENT,
+nothing sent) because of the radius-0 Circle(Point(0, 0), 0) the program adds as "unused".  The programs' connection strings are theirs: MAVSDK's udpin://0.0.0.0:14540 is
 served by mavquad's default udpout links; DroneKit's programs get `--connect` as they ask.
 
 `mavsdk-grpc` form: MAVSDK-Python's programs say `from mavsdk import System`; the package is
@@ -30,6 +38,7 @@ import concurrent.futures
 import dataclasses
 import glob
 import json
+import math
 import os
 import shutil
 import signal
@@ -37,6 +46,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Callable
 
 CLIMB_M = 1.0
 SETTLE_S = 90.0       # how long the vehicle may take to land and disarm after the program ends
@@ -52,26 +62,103 @@ class Example:
     timeout_s: float = 240.0
     run: tuple[str, ...] = ()           # extra `mavquad run` options
     stdin: str = ""                     # what the program reads from its standard input
+    endless_s: float | None = None      # runs until Ctrl-C: SIGINT after this long
+    check: Callable[[dict], str | None] | None = None    # the program's own expectation
+    params: tuple[tuple[str, float], ...] = ()  # the vehicle's parameters (a --params file)
 
 
 FLY = Example(flies=True)
 RUNS = Example()
+HOVERS = Example(flies=True, lands=False)     # ends with the vehicle holding in the air
+
+
+def _ne(lat: float, lon: float, lat0: float, lon0: float) -> tuple[float, float]:
+    """North, east [m] of (lat, lon) from (lat0, lon0) (flat earth, short distances)."""
+    r = 6_378_137.0
+    return (math.radians(lat - lat0) * r,
+            math.radians(lon - lon0) * r * math.cos(math.radians(lat0)))
+
+
+def orbit_check(lat: float, lon: float, radius_m: float, height_m: float):
+    """do_orbit.py: in Orbit (POSCTL/ORBIT) the vehicle flies round (lat, lon) at radius_m,
+    height_m above home, once on the circle; nothing above the circle's height."""
+    def check(rec: dict) -> str | None:
+        track = [p for p in rec["track"] if p[1] == "ORBIT"]
+        if not track:
+            return "never in Orbit"
+        on = [p for p in track if abs(math.hypot(*_ne(p[2], p[3], lat, lon)) - radius_m) < 1.0]
+        if not on:
+            return "never on the circle"
+        after = track[track.index(on[0]):]
+        radii = [math.hypot(*_ne(p[2], p[3], lat, lon)) for p in after]
+        alts = [p[4] for p in after]
+        top = max(p[4] for p in rec["track"] if p[1] in ("ORBIT", "TAKEOFF", "LOITER"))
+        rec["figures"] = (f"orbit r {min(radii):.1f}..{max(radii):.1f} m, "
+                          f"h {min(alts):.1f}..{max(alts):.1f} m")
+        if max(abs(r - radius_m) for r in radii) > 1.5:
+            return f"orbit radius {min(radii):.1f}..{max(radii):.1f} m, not {radius_m:g}"
+        if max(abs(a - height_m) for a in alts) > 1.5 or top > height_m + 2.0:
+            return f"orbit height {min(alts):.1f}..{max(alts):.1f} m (top {top:.1f}), not {height_m:g}"
+        return None
+    return check
+
+
+def reach_check(lat: float, lon: float, height_m: float, within_m: float = 2.0):
+    """goto.py and the like: the vehicle got to (lat, lon) height_m above home."""
+    def check(rec: dict) -> str | None:
+        best = min((math.hypot(*_ne(p[2], p[3], lat, lon)) + abs(p[4] - height_m), p)
+                   for p in rec["track"]) if rec["track"] else None
+        if best is None:
+            return "no position"
+        d = math.hypot(*_ne(best[1][2], best[1][3], lat, lon))
+        rec["figures"] = f"closest {d:.1f} m from the target at {best[1][4]:.1f} m"
+        if d > within_m or abs(best[1][4] - height_m) > within_m:
+            return f"target not reached: {rec['figures']}"
+        return None
+    return check
+
+
+def mode_check(mode: str, min_s: float):
+    """The vehicle flew in `mode` (the tlog's mode name) for at least min_s, airborne."""
+    def check(rec: dict) -> str | None:
+        pts = [p for p in rec["track"] if p[1] == mode and p[4] > 0.5]
+        span = pts[-1][0] - pts[0][0] if pts else 0.0
+        rec["figures"] = f"{span:.0f} s airborne in {mode}"
+        return None if span >= min_s else f"only {span:.0f} s airborne in {mode}"
+    return check
+
 
 # Every program in the folder is either run (its expectation) or skipped (the reason).
 MAVSDK_GRPC = {
-    "all_params.py": RUNS, "calibration.py": RUNS, "do_orbit.py": FLY,
-    "failure_injection.py": Example(flies=True, lands=False),
+    "all_params.py": RUNS, "calibration.py": RUNS, "do_orbit.py": Example(flies=True, check=orbit_check(
+        47.398036222362471, 8.5450146439425509, 10.0, 10.0)),
+    "failure_injection.py": HOVERS,
     "firmware_version.py": RUNS, "follow_me_example.py": FLY,
     "ftp_download_file.py": Example(args=("@PARAM/param.pck", "{tmp}", "--use-burst")),
     "ftp_list_dir.py": Example(args=("@PARAM",)),
-    "geofence.py": RUNS, "goto.py": FLY, "highres_imu.py": RUNS,
-    "logfile_download.py": RUNS, "manual_control.py": FLY,
+    "geofence.py": RUNS,
+    "goto.py": Example(flies=True, lands=False, endless_s=60.0,
+                       check=reach_check(47.397606, 8.543060, 20.0)),
+    "highres_imu.py": RUNS, "logfile_download.py": RUNS,
+    # random sticks in Position mode, forever
+    "manual_control.py": Example(flies=True, lands=False, endless_s=60.0,
+                                 check=mode_check("POSCTL", 40.0)),
     "mavlink_direct_receive.py": RUNS, "mavlink_direct_send.py": RUNS,
-    "mission.py": FLY, "mission_import.py": Example(flies=True),
+    "mission.py": FLY,
+    "mission_import.py": RUNS,                  # imports the .plan and uploads it, no flight
     "mission_raw.py": RUNS,
-    "offboard_attitude.py": FLY, "offboard_position_ned.py": FLY,
-    "offboard_position_velocity_ned.py": FLY, "offboard_velocity_body.py": FLY,
-    "offboard_velocity_ned.py": FLY, "send_status_message.py": RUNS, "shell.py": RUNS,
+    # its thrusts are PX4 SITL's x500's (MPC_THR_HOVER 0.60, airframe 4001_gz_x500: "Hover at
+    # 60% thrust"); the paper's airframe hovers at 0.5 (thrust-to-weight 2), so the vehicle
+    # is given the x500's ratio, 1 / 0.6 (0.6 hovers, 0.7 climbs)
+    "offboard_attitude.py": Example(flies=True, params=(("SIM_TW_RATIO", 1 / 0.6),
+                                                        ("MOT_TW_RATIO", 1 / 0.6))),
+    "offboard_position_ned.py": FLY,
+    # land(), then offboard.stop(): MAVSDK's stop switches to Hold, so PX4 holds in the air
+    "offboard_position_velocity_ned.py": Example(flies=True, lands=False, check=reach_check(
+        47.397742 + math.degrees(50.0 / 6_378_137.0), 8.545594, 10.0, 3.0)),
+    # both end with offboard.stop() in the air: Hold
+    "offboard_velocity_body.py": HOVERS, "offboard_velocity_ned.py": HOVERS,
+    "offboard_from_csv/offboard_from_csv.py": FLY,       # needs anyio "send_status_message.py": RUNS, "shell.py": RUNS,
     "show_debug_output.py": RUNS, "takeoff_and_land.py": FLY, "telemetry.py": RUNS,
     "telemetry_flight_mode.py": RUNS, "telemetry_is_armed_is_in_air.py": RUNS,
     "telemetry_status_text.py": RUNS, "telemetry_takeoff_and_land.py": FLY,
@@ -134,10 +221,12 @@ def isolated_prefix() -> list[str]:
 
 
 def vehicle_record(tlog_dir: str) -> dict:
-    """What the vehicle did, from its own .tlog: armed, highest altitude, how it ended."""
+    """What the vehicle did, from its own .tlog: armed, highest altitude, how it ended, and
+    its track: (t [s], mode, lat, lon, altitude above home) at each GLOBAL_POSITION_INT."""
     from pymavlink import mavutil
     rec = {"armed": False, "max_alt_m": 0.0, "end_armed": None, "end_landed": None,
-           "modes": []}
+           "modes": [], "track": []}
+    t0 = None
     for path in sorted(glob.glob(os.path.join(tlog_dir, "*.tlog"))):
         log = mavutil.mavlink_connection(path)
         while (m := log.recv_match(type=["HEARTBEAT", "GLOBAL_POSITION_INT",
@@ -150,10 +239,16 @@ def vehicle_record(tlog_dir: str) -> dict:
                 rec["armed"] |= armed
                 rec["end_armed"] = armed
                 mode = log.flightmode
+                if m.autopilot == 12 and (m.custom_mode >> 16) & 0xFF == 3 and m.custom_mode >> 24 == 1:
+                    mode = "ORBIT"          # PX4's POSCTL / ORBIT (pymavlink says POSCTL)
                 if not rec["modes"] or rec["modes"][-1] != mode:
                     rec["modes"].append(mode)
             elif kind == "GLOBAL_POSITION_INT":
-                rec["max_alt_m"] = max(rec["max_alt_m"], m.relative_alt / 1000.0)
+                alt = m.relative_alt / 1000.0
+                rec["max_alt_m"] = max(rec["max_alt_m"], alt)
+                t0 = m._timestamp if t0 is None else t0
+                rec["track"].append((m._timestamp - t0, rec["modes"][-1] if rec["modes"] else "",
+                                     m.lat * 1e-7, m.lon * 1e-7, alt))
             else:
                 rec["end_landed"] = m.landed_state == 1      # MAV_LANDED_STATE_ON_GROUND
     return rec
@@ -168,6 +263,11 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
     os.mkdir(tlogs)
     home = CMAC if profile == "ardupilot" else ZURICH
     run = ["--profile", profile, "--log", tlogs, "--home", home, *ex.run]
+    if ex.params:
+        parm = os.path.join(work, "vehicle.parm")
+        with open(parm, "w") as f:
+            f.writelines(f"{k} {v}\n" for k, v in ex.params)
+        run += ["--params", parm]
     vehicle_log = os.path.join(logs, _stem(name) + ".vehicle.log")
     vehicle = subprocess.Popen([sys.executable, "-m", "mavquad", "run", *run],
                                stdout=open(vehicle_log, "w"), stderr=subprocess.STDOUT)
@@ -182,15 +282,23 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
     args = [a.replace("{tmp}", work) for a in ex.args]
     path = os.path.join(folder, name)
     t0 = time.monotonic()
+    prog = subprocess.Popen([sys.executable, os.path.basename(path), *args],
+                            cwd=os.path.dirname(path), env=env, text=True,
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT)
+    limit = ex.endless_s if ex.endless_s is not None else ex.timeout_s
     try:
-        done = subprocess.run([sys.executable, os.path.basename(path), *args],
-                              cwd=os.path.dirname(path), env=env, input=ex.stdin, text=True,
-                              capture_output=True, timeout=ex.timeout_s)
-        rc, out = done.returncode, done.stdout + done.stderr
-    except subprocess.TimeoutExpired as e:
-        rc = "timeout"
-        out = (e.stdout or b"").decode(errors="replace") if isinstance(e.stdout, bytes) \
-            else (e.stdout or "")
+        out, _ = prog.communicate(ex.stdin, timeout=limit)
+        rc = prog.returncode
+    except subprocess.TimeoutExpired:
+        prog.send_signal(signal.SIGINT)                 # Ctrl-C, as the programs say
+        try:
+            out, _ = prog.communicate(timeout=10)
+        except subprocess.TimeoutExpired:               # hung at exit (see the docstring)
+            prog.kill()
+            out, _ = prog.communicate()
+        rc = "stopped" if ex.endless_s is not None else "timeout"
+    out = out or ""
     took = time.monotonic() - t0
     with open(os.path.join(logs, _stem(name) + ".log"), "w") as f:
         f.write(out)
@@ -203,8 +311,16 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
         vehicle.kill()
     rec = vehicle_record(tlogs)
     shutil.rmtree(work, ignore_errors=True)
-    return {"name": name, "rc": rc, "took_s": round(took, 1), **rec,
-            "verdict": verdict(ex, rc, rec), "tail": out.strip().splitlines()[-3:]}
+    if rc == "timeout" and "Traceback (most recent call last)" in out:
+        last = [ln for ln in out.splitlines() if ln and not ln.startswith((" ", "Exception ignored",
+                                                                           "Traceback", "KeyboardInterrupt",
+                                                                           "ImportError"))]
+        rc = f"hung at exit after {last[0] if last else 'an exception'}"[:200]
+    v = verdict(ex, rc, rec)
+    end_s = rec["track"][-1][0] if rec["track"] else 0.0
+    rec.pop("track")
+    return {"name": name, "rc": rc, "took_s": round(took, 1), **rec, "vehicle_s": round(end_s, 1),
+            "verdict": v, "tail": out.strip().splitlines()[-3:]}
 
 
 def _wait_for(path: str, text: str, timeout_s: float) -> None:
@@ -217,12 +333,18 @@ def _wait_for(path: str, text: str, timeout_s: float) -> None:
 
 
 def verdict(ex: Example, rc, rec: dict) -> str:
-    if rc != 0:
+    if rc != 0 and not (rc == "stopped" and ex.endless_s is not None):
         return f"FAIL (exit {rc})"
     if ex.flies and not (rec["armed"] and rec["max_alt_m"] >= CLIMB_M):
         return f"FAIL (vehicle did not fly: max {rec['max_alt_m']:.1f} m)"
     if ex.flies and ex.lands and not (rec["end_landed"] and rec["end_armed"] is False):
         return "FAIL (vehicle did not end landed and disarmed)"
+    if not ex.lands and rec["end_armed"] is False:
+        return "FAIL (the vehicle should still be flying at the end)"
+    if ex.check is not None:
+        why = ex.check(rec)
+        if why:
+            return f"FAIL ({why})"
     return "OK"
 
 
@@ -268,8 +390,8 @@ def main() -> int:
         for r in pool.map(one, names):
             results.append(r)
             alt = f"{r.get('max_alt_m', 0):5.1f} m" if "max_alt_m" in r else ""
-            print(f"{r['verdict']:<48} {r['name']:<44} {r.get('took_s', '')!s:>6} s {alt}",
-                  flush=True)
+            print(f"{r['verdict']:<48} {r['name']:<44} {r.get('took_s', '')!s:>6} s {alt} "
+                  f"{r.get('figures', '')}", flush=True)
     for n in sorted(skipped):
         print(f"{'skipped: needs ' + skipped[n]:<48} {n}")
     ok = sum(r["verdict"] == "OK" for r in results)
