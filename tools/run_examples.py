@@ -40,6 +40,7 @@ import glob
 import json
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -132,11 +133,13 @@ def mode_check(mode: str, min_s: float):
 MAVSDK_GRPC = {
     "all_params.py": RUNS, "calibration.py": RUNS, "do_orbit.py": Example(flies=True, check=orbit_check(
         47.398036222362471, 8.5450146439425509, 10.0, 10.0)),
-    "failure_injection.py": HOVERS,
+    # SYS_FAILURE_EN and MAV_CMD_INJECT_FAILURE (GPS off) are not simulated: the first
+    # set_param_int raises DOES_NOT_EXIST, then the program hangs at exit (docstring)
+    "failure_injection.py": Example(flies=True, lands=False, timeout_s=90.0),
     "firmware_version.py": RUNS, "follow_me_example.py": FLY,
     "ftp_download_file.py": Example(args=("@PARAM/param.pck", "{tmp}", "--use-burst")),
     "ftp_list_dir.py": Example(args=("@PARAM",)),
-    "geofence.py": RUNS,
+    "geofence.py": Example(timeout_s=60.0),      # refused by mavsdk_server itself (docstring)
     "goto.py": Example(flies=True, lands=False, endless_s=60.0,
                        check=reach_check(47.397606, 8.543060, 20.0)),
     "highres_imu.py": RUNS, "logfile_download.py": RUNS,
@@ -312,10 +315,9 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
     rec = vehicle_record(tlogs)
     shutil.rmtree(work, ignore_errors=True)
     if rc == "timeout" and "Traceback (most recent call last)" in out:
-        last = [ln for ln in out.splitlines() if ln and not ln.startswith((" ", "Exception ignored",
-                                                                           "Traceback", "KeyboardInterrupt",
-                                                                           "ImportError"))]
-        rc = f"hung at exit after {last[0] if last else 'an exception'}"[:200]
+        raised = [ln for ln in out.splitlines()
+                  if re.match(r"[A-Za-z_][\w.]*(Error|Exception): ", ln)]
+        rc = f"hung at exit after {raised[0] if raised else 'an exception'}"[:160]
     v = verdict(ex, rc, rec)
     end_s = rec["track"][-1][0] if rec["track"] else 0.0
     rec.pop("track")
