@@ -14,10 +14,10 @@ NAN = math.nan
 HOME = (47.397742, 8.545594, 488.0)
 
 
-def _target(s, north, east, vn, ve):
+def _target(s, north, east, vn, ve, alt=HOME[2]):
     lat, lon, _ = frames.global_from_ned(north, east, 0.0, *HOME)
     s.send(s.gcs.mav.follow_target_encode(s.t_us // 1000, 1 | 2, round(lat * 1e7), round(lon * 1e7),
-                                          HOME[2], [vn, ve, 0.0], [0.0] * 3, [1.0, 0, 0, 0], [0.0] * 3,
+                                          alt, [vn, ve, 0.0], [0.0] * 3, [1.0, 0, 0, 0], [0.0] * 3,
                                           [0.0] * 3, 0))
 
 
@@ -68,3 +68,29 @@ def test_flw_tgt_params_are_the_px4_tables_own():
     for d in FOLLOW_PX4_PARAMS:
         assert px4.definition(d.name) == d and px4[d.name] == d.default
         assert d.name not in ardupilot
+
+
+def test_follow_me_3d_below_home_does_not_fly_into_the_ground():
+    """MAVSDK's follow_me_example.py: 3D tracking (FLW_TGT_ALT_M 2), 8 m above a target at
+    480 m AMSL, 8 m below home: the height wanted is the ground.  As PX4's
+    FlightTaskAutoFollowTarget: the height first (no sideways motion while more than 3 m
+    off it), and below 1 m above home an emergency ascent at 0.5 m/s; it never lands."""
+    s = Stack("px4")
+    s.run(0.5)
+    s.session.params.set("FLW_TGT_ALT_M", 2)
+    s.cmd(400, 1)
+    s.cmd(22, 0, 0, 0, NAN, NAN, NAN, HOME[2] + 5.0)
+    s.run(8.0)
+    _target(s, 20.0, 0.0, 0.0, 0.0, alt=HOME[2] - 8.0)
+    assert s.cmd(176, 1, 4, 8)[0].result == M.MAV_RESULT_ACCEPTED
+    lowest, moved_high = 99.0, 0.0
+    for _ in range(300):                                                      # 30 s
+        _target(s, 20.0, 0.0, 0.0, 0.0, alt=HOME[2] - 8.0)
+        s.run(0.1)
+        n, _, d = s.session.commander.status().pos_ned_m
+        lowest = min(lowest, -d)
+        if -d > 3.0:                      # more than 3 m above the wanted 0 m: no sideways motion
+            moved_high = max(moved_high, abs(n))
+    assert s.session.commander.armed and s.session.commander.mode == "FOLLOW"
+    assert 0.5 < lowest < 1.0, lowest                                         # caught at ~1 m
+    assert moved_high < 1.0, moved_high

@@ -12,6 +12,11 @@ FLW_TGT_MAX_VEL faster, and faces it.  The target's heading is its course while 
 faster than HEADING_SPEED_M_S, the last one otherwise (north at first).  Without a target
 message for TARGET_TIMEOUT_S the vehicle holds where it is, as PX4 does ("follow target
 lost": it hovers), and follows again when messages return.  Only in flight; not armable.
+More than ALT_ACCEPTANCE_M from the height it wants, it gets there before it moves
+sideways; below MINIMUM_SAFETY_ALTITUDE_M above home (PX4 reads a distance sensor or home)
+it stops moving sideways and climbs at EMERGENCY_ASCENT_M_S (a 3D follow of a target on
+lower ground would otherwise fly it into the ground: MAVSDK's follow_me_example.py sends a
+target 8 m below PX4 SITL's home with an 8 m follow height).
 
 FOLLOW_PX4_PARAMS is the one table of the FLW_TGT_* parameters (PX4's
 follow_target_params.c): the commander adds it to the px4 profile's store, the mode reads
@@ -29,6 +34,11 @@ from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, Para
 
 TARGET_TIMEOUT_S = 2.5
 HEADING_SPEED_M_S = 0.5
+# FlightTaskAutoFollowTarget.hpp: MINIMUM_SAFETY_ALTITUDE, EMERGENCY_ASCENT_SPEED,
+# ALT_ACCEPTANCE_THRESHOLD
+MINIMUM_SAFETY_ALTITUDE_M = 1.0
+EMERGENCY_ASCENT_M_S = 0.5
+ALT_ACCEPTANCE_M = 3.0
 
 FOLLOW_PX4_PARAMS: list[ParamDef] = [
     ParamDef("FLW_TGT_HT", F, 8.0, "m", 1.0, 100.0, "Follow Me: height above home (or the target)"),
@@ -83,8 +93,16 @@ class Follow(Mode):
         h, up, dn = ctx.wp_speeds()
         speed = math.hypot(vx, vy) + p["FLW_TGT_MAX_VEL"]
         t = ctx.traj
-        t.step_xy(dt, speed, p["WP_ACC"], target=want, target_vel=(vx, vy))
-        t.step_z(dt, up, dn, p["WP_ACC_Z"], target=want_z)
+        height = est.z_m - ctx.home_pos[2]
+        if height < MINIMUM_SAFETY_ALTITUDE_M:               # emergency ascent
+            t.step_xy(dt, speed, p["WP_ACC"], vel_cmd=(0.0, 0.0))
+            t.step_z(dt, EMERGENCY_ASCENT_M_S, dn, p["WP_ACC_Z"], vel_cmd=EMERGENCY_ASCENT_M_S)
+        else:
+            if abs(est.z_m - want_z) > ALT_ACCEPTANCE_M:     # the height first
+                t.step_xy(dt, speed, p["WP_ACC"], vel_cmd=(0.0, 0.0))
+            else:
+                t.step_xy(dt, speed, p["WP_ACC"], target=want, target_vel=(vx, vy))
+            t.step_z(dt, up, dn, p["WP_ACC_Z"], target=want_z)
         face = math.atan2(y - t.pos[1], x - t.pos[0])
         ctx.yaw.step_to(face, math.radians(p["NAV_YAW_RATE"]), dt)
         return pos_setpoint(ctx)
