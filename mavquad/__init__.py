@@ -11,7 +11,25 @@ Packages:
 - io/           files: .tlog, CSV flight logs, .parm parameter files, mission files and reports,
                 plots
 - cli/          the `mavquad` command (click), one module per sub-command group
+- api/          the Python API for users' own tests: connect() (lockstep), Vehicle (a child
+                process), Truth; pytest_plugin.py is the pytest plugin built on it
 
 sim/ imports firmware_sim and nothing else of mavquad; host/ and experiments/ build on sim/,
 io/ and transports/; cli/ on all of them.
+
+`mavquad.connect`, `mavquad.Vehicle`, `mavquad.Truth` (and the rest of mavquad.api) are
+imported on first use (PEP 562), so `import mavquad` -- and `mavquad run`'s start-up --
+costs nothing more.
 """
+from __future__ import annotations
+
+_API = ("connect", "LockstepConnection", "LockstepTimeout", "Vehicle", "VehicleError", "Truth")
+__all__ = list(_API)
+
+
+def __getattr__(name: str):
+    if name in _API:
+        import mavquad.api
+        return getattr(mavquad.api, name)
+    raise AttributeError(f"module 'mavquad' has no attribute {name!r}")
+

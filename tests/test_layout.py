@@ -16,7 +16,8 @@ ALLOWED = {
     "firmware_sim.commander": {TOP, "firmware_sim.commander", "firmware_sim.modes", "firmware_sim.nav",
                                "firmware_sim.control"},
     "firmware_sim.mavlink": {TOP, "firmware_sim.mavlink", "firmware_sim.commander", "firmware_sim.nav"},
-    "mavquad": None,        # the package's __init__ imports nothing of its own
+    # the package's __init__ imports only the API, lazily (its names on first use)
+    "mavquad": {"mavquad.api"},
     "mavquad.sim": {"firmware_sim", "mavquad.sim"},
     "mavquad.transports": {"mavquad.transports"},
     "mavquad.io": {"firmware_sim", "mavquad.io"},
@@ -24,6 +25,10 @@ ALLOWED = {
     "mavquad.experiments": {"firmware_sim", "mavquad.experiments", "mavquad.sim", "mavquad.io",
                             "mavquad.host"},
     "mavquad.cli": {"firmware_sim", "mavquad"},
+    # the Python API and the pytest plugin: a vehicle in process on the host's session and
+    # loop (lockstep), or a `mavquad run` child (host/run_process); truth in firmware frames
+    "mavquad.api": {"firmware_sim", "mavquad.api", "mavquad.host", "mavquad.sim", "mavquad.io",
+                    "mavquad.transports"},
 }
 # top-level modules that build on packages below them: the facade (everything), the
 # firmware's scheduler (the cascade it runs) and `python -m mavquad` (the command line)

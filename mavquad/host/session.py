@@ -55,9 +55,10 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
 class Session:
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None):
+                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop):
         """home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where
-        QGC planned the take-off), else DEFAULT_HOME."""
+        QGC planned the take-off), else DEFAULT_HOME.  loop_cls: the loop that serves the
+        links (host/lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
         self.links = links
         self.warnings: list[str] = []
         if home is None:
@@ -105,7 +106,7 @@ class Session:
         self._land_at_home()
         self._init_mission(params_path, mission_path)
         self.console = Console(links, self.autopilot.commander)
-        self.loop = RunLoop(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
+        self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log, watch=self.console.sent)
         self.speed = speed
