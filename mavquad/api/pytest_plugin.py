@@ -1,0 +1,138 @@
+"""mavquad's pytest plugin, registered by `pip install mavquad` (entry point `pytest11`).
+
+Fixtures (function scope, one vehicle per test):
+
+- `mavquad_vehicle`: a `mavquad.Vehicle` -- `mavquad run` in a child process on free
+  loopback ports; connect with `mavquad_vehicle.connection_string("pymavlink")` (or
+  "mavsdk", "mavproxy", "dronekit").
+- `mavquad_lockstep`: a `mavquad.connect()` lockstep connection -- pymavlink's mavfile on
+  an in-process vehicle on vehicle time (deterministic, faster than real time).
+
+Options: `--mavquad-profile ardupilot|px4` (default ardupilot), `--mavquad-speed X` (the
+process vehicle's pace, default 1), `--mavquad-seed N`.  One test can ask for its own
+with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=)`.
+
+Each vehicle writes a .tlog into the test's own temporary directory (pytest's
+tmp_path_factory: unique per test and per xdist worker; ports come from the vehicle's
+banner, never guessed, so `-n auto` is safe).  When the test fails, the tlog is kept and
+named in the failure report ("mavquad tlog kept: PATH"); when it passes, it is deleted.
+
+Importing this module imports neither pymavlink nor the vehicle: a pytest run that uses no
+mavquad fixture is unaffected.
+"""
+from __future__ import annotations
+
+import os
+from typing import Any, Iterator
+
+import pytest
+
+PROFILES = ("ardupilot", "px4")        # as mavquad.api.options; kept here to stay light
+_TLOGS = pytest.StashKey[list]()
+_FAILED = pytest.StashKey[bool]()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    group = parser.getgroup("mavquad", "mavquad vehicles (mavquad_vehicle, mavquad_lockstep)")
+    group.addoption("--mavquad-profile", default="ardupilot", choices=PROFILES,
+                    help="autopilot profile of the mavquad fixtures' vehicles [ardupilot]")
+    group.addoption("--mavquad-speed", type=float, default=1.0, metavar="X",
+                    help="pace of mavquad_vehicle, times real time [1]")
+    group.addoption("--mavquad-seed", type=int, default=0, metavar="N",
+                    help="seed of the mavquad fixtures' plant noise [0]")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "mavquad(profile=, speed=, seed=, home=, params=): the vehicle of this "
+                   "test's mavquad_vehicle / mavquad_lockstep fixture")
+    speed = config.getoption("mavquad_speed", 1.0)
+    if speed is not None and not 0.01 <= speed <= 1000.0:
+        raise pytest.UsageError(f"--mavquad-speed {speed:g}: out of range 0.01 .. 1000")
+
+
+def _settings(request: pytest.FixtureRequest, lockstep: bool) -> dict[str, Any]:
+    cfg = request.config
+    s: dict[str, Any] = {"profile": cfg.getoption("mavquad_profile"),
+                         "seed": cfg.getoption("mavquad_seed")}
+    if not lockstep:
+        s["speed"] = cfg.getoption("mavquad_speed")
+    marker = request.node.get_closest_marker("mavquad")
+    if marker is not None:
+        if marker.args:
+            pytest.fail("mavquad marker: keywords only, e.g. @pytest.mark.mavquad(profile='px4')",
+                        pytrace=False)
+        allowed = {"profile", "seed", "home", "params"} | (set() if lockstep else {"speed"})
+        unknown = set(marker.kwargs) - allowed - ({"speed"} if lockstep else set())
+        if unknown:
+            pytest.fail(f"mavquad marker: unknown keyword(s) {', '.join(sorted(unknown))} "
+                        f"(use {', '.join(sorted(allowed))})", pytrace=False)
+        s.update({k: v for k, v in marker.kwargs.items() if k in allowed})
+    if s["profile"] not in PROFILES:
+        pytest.fail(f"mavquad: unknown profile {s['profile']!r} (choose from "
+                    f"{', '.join(PROFILES)})", pytrace=False)
+    return s
+
+
+def _log_dir(request: pytest.FixtureRequest, name: str) -> str:
+    return str(request.getfixturevalue("tmp_path_factory").mktemp(name, numbered=True))
+
+
+def _keep_or_drop(request: pytest.FixtureRequest, tlog: str | None) -> None:
+    if tlog is None:
+        return
+    if request.node.stash.get(_FAILED, False):
+        return                                   # named in the report by the hook below
+    try:
+        os.remove(tlog)
+        os.rmdir(os.path.dirname(tlog))
+    except OSError:
+        pass
+
+
+@pytest.fixture
+def mavquad_vehicle(request: pytest.FixtureRequest) -> Iterator[Any]:
+    """A `mavquad.Vehicle` (a `mavquad run` child on free loopback ports), started,
+    stopped after the test; its .tlog kept and named in the report if the test fails."""
+    settings = _settings(request, lockstep=False)
+    from mavquad.api.process import Vehicle
+    try:
+        v = Vehicle(log_dir=_log_dir(request, "mavquad-vehicle"), **settings)
+    except ValueError as e:
+        pytest.fail(f"mavquad_vehicle: {e}", pytrace=False)
+    tlog = v.tlog_path
+    request.node.stash.setdefault(_TLOGS, []).append(tlog)
+    try:
+        yield v
+    finally:
+        v.stop()
+        _keep_or_drop(request, tlog)
+
+
+@pytest.fixture
+def mavquad_lockstep(request: pytest.FixtureRequest) -> Iterator[Any]:
+    """A `mavquad.connect()` lockstep connection (pymavlink's mavfile on an in-process
+    vehicle on vehicle time), closed after the test; its .tlog kept on failure."""
+    settings = _settings(request, lockstep=True)
+    from mavquad.api.lockstep import connect
+    try:
+        c = connect(log_dir=_log_dir(request, "mavquad-lockstep"), **settings)
+    except ValueError as e:
+        pytest.fail(f"mavquad_lockstep: {e}", pytrace=False)
+    tlog = c.tlog_path
+    request.node.stash.setdefault(_TLOGS, []).append(tlog)
+    try:
+        yield c
+    finally:
+        c.close()
+        _keep_or_drop(request, tlog)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    tlogs = [t for t in item.stash.get(_TLOGS, []) if t]
+    if tlogs and call.excinfo is not None and call.when in ("setup", "call"):
+        item.stash[_FAILED] = True
+        for t in tlogs:
+            item.add_report_section(call.when, "mavquad", f"mavquad tlog kept: {t}")
+    return (yield)
