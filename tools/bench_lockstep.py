@@ -86,17 +86,19 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", default="ardupilot", choices=["ardupilot", "px4"])
     ap.add_argument("--vehicle", action="store_true", help="also time Vehicle()'s first heartbeat")
     args = ap.parse_args(argv)
-    walls, digests = [], set()
+    walls, cpus, digests = [], [], set()
     print(f"lockstep flight, profile {args.profile}: take-off 10 m, goto (30, 20), land, "
           "to 60 s of vehicle time")
     for i in range(args.repeat):
         wall, cpu, vs, digest, ev = flight(args.profile, seed=1)
         walls.append(wall)
+        cpus.append(cpu)
         digests.add(digest)
         print(f"  run {i + 1}: vehicle {vs:.1f} s, wall {wall:.2f} s, cpu {cpu:.2f} s, "
-              f"real-time factor {vs / wall:.1f}x; events {ev}; bytes sha256 {digest[:16]}")
+              f"real-time factor {vs / wall:.1f}x (per CPU second {vs / cpu:.1f}x); events {ev}; bytes sha256 {digest[:16]}")
     med = statistics.median(walls)
-    print(f"median wall {med:.2f} s: {60.0 / med:.1f}x real time; "
+    print(f"median wall {med:.2f} s: {60.0 / med:.1f}x real time "
+          f"({60.0 / statistics.median(cpus):.1f}x per CPU second); "
           f"{'identical bytes in every run' if len(digests) == 1 else 'BYTES DIFFER between runs'}")
     if args.vehicle:
         hbs, readies = [], []
@@ -104,6 +106,8 @@ def main(argv=None) -> int:
             hb, ready = first_heartbeat(args.profile)
             hbs.append(hb)
             readies.append(ready)
+        # the vehicle heartbeats at 1 Hz of vehicle time from t = 0: a client that connects
+        # after the first one waits for the second (1 s at speed 1)
         print(f"Vehicle(): returned after {statistics.median(readies) * 1e3:.0f} ms (median of "
               f"{args.repeat}), first HEARTBEAT read after {statistics.median(hbs) * 1e3:.0f} ms "
               f"(min {min(hbs) * 1e3:.0f}, max {max(hbs) * 1e3:.0f})")
