@@ -253,15 +253,21 @@ DK = dict(args=("--connect", "tcp:127.0.0.1:5760"), run=("--link", "tcpin:127.0.
 DRONEKIT = {
     "channel_overrides/channel_overrides.py": Example(**DK),
     "create_attribute/create_attribute.py": Example(**DK),
-    "guided_set_speed_yaw/guided_set_speed_yaw.py": Example(flies=True, **DK),
+    "guided_set_speed_yaw/guided_set_speed_yaw.py": Example(flies=True, client_bug=(
+        "it hands pymavlink a float lat * 1e7 for an int32 field: struct.error at pack "
+        "(tools/client_bugs/dronekit_examples.py)"), **DK),
     "mission_basic/mission_basic.py": Example(flies=True, **DK),
     "mission_import_export/mission_import_export.py": Example(**DK),
     "performance_test/performance_test.py": Example(**DK),
-    "play_tune/play_tune.py": Example(**DK),
+    "play_tune/play_tune.py": Example(client_bug=(
+        "pymavlink 2.4.50's PLAY_TUNE refuses the str tune DroneKit passes "
+        "(tools/client_bugs/dronekit_examples.py)"), **DK),
     "reboot/reboot.py": Example(**DK),
     "set_attitude_target/set_attitude_target.py": Example(flies=True, **DK),
     "simple_goto/simple_goto.py": Example(flies=True, lands=False, **DK),
-    "vehicle_state/vehicle_state.py": Example(**DK),
+    "vehicle_state/vehicle_state.py": Example(client_bug=(
+        "it reads THR_MIN, which ArduCopter dropped in 3.4: a KeyError against a real "
+        "ArduCopter 4.x too"), **DK),
 }
 DRONEKIT_SKIPPED = {
     "drone_delivery/drone_delivery.py": "a web server and a browser (CherryPy, Mapbox)",
