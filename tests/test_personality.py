@@ -197,6 +197,11 @@ def test_mission_seq0_and_requests():
     assert of_type(s.cmd(512, 42)[1], "MISSION_CURRENT")[0].seq == 0
     s.send(s.gcs.mav.mission_set_current_encode(1, 1, 1))      # seq 0 is home: 1 is the first
     assert of_type(s.run(0.1), "MISSION_CURRENT")[-1].seq == 1
+    # 0 restarts the mission at its first item (AP_Mission::set_current_cmd; DroneKit's
+    # mission_basic.py sets commands.next = 0 before AUTO): no refusal text
+    s.send(s.gcs.mav.mission_set_current_encode(1, 1, 0))
+    out = s.run(0.1)
+    assert of_type(out, "MISSION_CURRENT")[-1].seq == 1 and not of_type(out, "STATUSTEXT")
     p = MissionStack("px4")
     p.run(0.5)
     ack, out = upload(p, [wp(0), wp(1)])

@@ -421,6 +421,12 @@ def run_one(client: str, folder: str, name: str, logs: str) -> dict:
     except subprocess.TimeoutExpired:
         vehicle.kill()
     rec = vehicle_record(tlogs, ex.tlog_has)
+    # a TCP client that closed takes the tlog's view with it (no peer, nothing sent): the
+    # vehicle's console still says when it disarmed (it disarms on the ground only)
+    with open(vehicle_log) as f:
+        events = re.findall(r"\] (armed|disarmed) in ", f.read())
+    if events and events[-1] == "disarmed":
+        rec["end_armed"], rec["end_landed"] = False, True
     for i, tlog in enumerate(sorted(glob.glob(os.path.join(tlogs, "*.tlog")))):
         shutil.copy(tlog, os.path.join(logs, _stem(name) + (f".{i}" if i else "") + ".tlog"))
     shutil.rmtree(work, ignore_errors=True)

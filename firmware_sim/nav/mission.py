@@ -179,6 +179,8 @@ class MissionStore:
         return len(self.mission) > self.first_seq()
 
     def set_current(self, seq: int) -> str | None:
+        if self.home_at_0 and seq == 0 and self.flyable():
+            seq = 1     # AP_Mission::set_current_cmd: 0 restarts the mission at its first item
         if not self.first_seq() <= seq < len(self.mission):
             return f"mission item {seq} does not exist"
         self.current = seq
