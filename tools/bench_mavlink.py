@@ -197,8 +197,13 @@ def compare(against: str, reps: int, wall_s: float) -> None:
                 cpu[name].append(st.get("cpu_ms_per_vehicle_s", float("nan")))
         for label, d, unit in (("held", held, "x"), ("flat out", flat, "x"),
                                ("CPU per vehicle second", cpu, " ms")):
-            b, t = statistics.median(d["base"]), statistics.median(d["this"])
-            print(f"{what}: {label}: base {b:.1f}{unit}, this {t:.1f}{unit} (median of {reps}; "
+            ok = {k: [x for x in v if x == x] for k, v in d.items()}    # a run that failed: NaN
+            if not (ok["base"] and ok["this"]):
+                print(f"{what}: {label}: no finite runs")
+                continue
+            b, t = statistics.median(ok["base"]), statistics.median(ok["this"])
+            n = f"{len(ok['base'])} / {len(ok['this'])}"
+            print(f"{what}: {label}: base {b:.1f}{unit}, this {t:.1f}{unit} (median of {n} runs; "
                   f"this / base {t / b:.3f}); runs base {[round(x, 1) for x in d['base']]}, "
                   f"this {[round(x, 1) for x in d['this']]}")
 
