@@ -16,6 +16,7 @@ import sys
 import pytest
 
 from mavquad.host.run_process import RunProcess, free_udp_port
+from support.mavsdk_session import read_steps
 
 pytestmark = [pytest.mark.blackbox,
               pytest.mark.skipif(importlib.util.find_spec("mavsdk_grpc") is None,
@@ -100,12 +101,7 @@ def test_mavsdk_grpc_goto_orbit_and_return():
                               str(grpc_port)], capture_output=True, text=True, timeout=450)
     finally:
         rp.stop()
-    steps = {}
-    for line in out.stdout.splitlines():
-        if line.startswith("{"):
-            d = json.loads(line)
-            steps[d.pop("step")] = d
-    report = f"{steps}\n{out.stderr[-3000:]}\n{rp.stderr[-2000:]}"
+    steps, report = read_steps(out, rp)
     assert steps.get("takeoff", {}).get("ok"), report
     assert steps.get("goto", {}).get("ok"), report
     orbit = steps.get("orbit", {})

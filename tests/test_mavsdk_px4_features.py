@@ -4,14 +4,13 @@ the Calibration plugin (PX4's "[cal]" texts), Param.set_param_float on PX4's own
 from __future__ import annotations
 
 import importlib.util
-import json
 import subprocess
 import sys
 
 import pytest
 
 from mavquad.host.run_process import RunProcess, free_udp_port
-from support.mavsdk_session import PREAMBLE
+from support.mavsdk_session import PREAMBLE, read_steps
 
 pytestmark = [pytest.mark.blackbox,
               pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
@@ -71,12 +70,7 @@ def _fly(script):
                               str(HOME[0]), str(HOME[1])], capture_output=True, text=True, timeout=300)
     finally:
         rp.stop()
-    steps = {}
-    for line in out.stdout.splitlines():
-        if line.startswith("{"):
-            d = json.loads(line)
-            steps[d.pop("step")] = d
-    return steps, f"{steps}\n{out.stderr[-3000:]}\n{rp.stderr[-2000:]}"
+    return read_steps(out, rp)
 
 
 def test_mavsdk_orbit_calibration_and_px4_params():

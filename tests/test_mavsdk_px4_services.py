@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import glob
 import importlib.util
-import json
 import os
 import subprocess
 import sys
@@ -17,7 +16,7 @@ import sys
 import pytest
 
 from mavquad.host.run_process import RunProcess, free_udp_port
-from support.mavsdk_session import PREAMBLE
+from support.mavsdk_session import PREAMBLE, read_steps
 
 pytestmark = [pytest.mark.blackbox,
               pytest.mark.skipif(importlib.util.find_spec("mavsdk") is None,
@@ -72,12 +71,7 @@ def test_mavsdk_log_files_shell_and_tune(tmp_path):
                              capture_output=True, text=True, timeout=240)
     finally:
         rp.stop()
-    steps = {}
-    for line in out.stdout.splitlines():
-        if line.startswith("{"):
-            d = json.loads(line)
-            steps[d.pop("step")] = d
-    report = f"{steps}\n{out.stderr[-3000:]}\n{rp.stderr[-2000:]}"
+    steps, report = read_steps(out, rp)
     entries = steps.get("entries", {})
     assert entries.get("ids") == [0], report               # PX4 numbers logs from 0
     assert steps.get("download", {}).get("last") == "SUCCESS", report

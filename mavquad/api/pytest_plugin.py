@@ -90,42 +90,38 @@ def _keep_or_drop(request: pytest.FixtureRequest, tlog: str | None) -> None:
         pass
 
 
+def _served(request: pytest.FixtureRequest, name: str, make, *, lockstep: bool, close):
+    """The body of both fixtures: make it with the test's settings (a bad one fails the test
+    with one line), register its tlog, close it after the test, keep the tlog on failure."""
+    try:
+        thing = make(log_dir=_log_dir(request, name.replace("_", "-")),
+                     **_settings(request, lockstep=lockstep))
+    except ValueError as e:
+        pytest.fail(f"{name}: {e}", pytrace=False)
+    tlog = thing.tlog_path
+    request.node.stash.setdefault(_TLOGS, []).append(tlog)
+    try:
+        yield thing
+    finally:
+        close(thing)
+        _keep_or_drop(request, tlog)
+
+
 @pytest.fixture
 def mavquad_vehicle(request: pytest.FixtureRequest) -> Iterator[Any]:
     """A `mavquad.Vehicle` (a `mavquad run` child on free loopback ports), started,
     stopped after the test; its .tlog kept and named in the report if the test fails."""
-    settings = _settings(request, lockstep=False)
     from mavquad.api.process import Vehicle
-    try:
-        v = Vehicle(log_dir=_log_dir(request, "mavquad-vehicle"), **settings)
-    except ValueError as e:
-        pytest.fail(f"mavquad_vehicle: {e}", pytrace=False)
-    tlog = v.tlog_path
-    request.node.stash.setdefault(_TLOGS, []).append(tlog)
-    try:
-        yield v
-    finally:
-        v.stop()
-        _keep_or_drop(request, tlog)
+    yield from _served(request, "mavquad_vehicle", Vehicle, lockstep=False, close=Vehicle.stop)
 
 
 @pytest.fixture
 def mavquad_lockstep(request: pytest.FixtureRequest) -> Iterator[Any]:
     """A `mavquad.connect()` lockstep connection (pymavlink's mavfile on an in-process
     vehicle on vehicle time), closed after the test; its .tlog kept on failure."""
-    settings = _settings(request, lockstep=True)
     from mavquad.api.lockstep import connect
-    try:
-        c = connect(log_dir=_log_dir(request, "mavquad-lockstep"), **settings)
-    except ValueError as e:
-        pytest.fail(f"mavquad_lockstep: {e}", pytrace=False)
-    tlog = c.tlog_path
-    request.node.stash.setdefault(_TLOGS, []).append(tlog)
-    try:
-        yield c
-    finally:
-        c.close()
-        _keep_or_drop(request, tlog)
+    yield from _served(request, "mavquad_lockstep", connect, lockstep=True,
+                       close=lambda c: c.close())
 
 
 @pytest.hookimpl(wrapper=True)

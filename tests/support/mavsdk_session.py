@@ -33,3 +33,15 @@ system = sdk.first_autopilot(20.0)
 say(step="autopilot", ok=system is not None)
 tel, act = Telemetry(system), Action(system)
 '''
+
+
+def read_steps(out, rp) -> tuple[dict, str]:
+    """The steps a session printed (its JSON lines, by their "step") and a report for the
+    assertions: the steps, the child's stderr tail and the vehicle's (`rp`, a RunProcess)."""
+    import json
+    steps = {}
+    for line in out.stdout.splitlines():
+        if line.startswith("{"):
+            d = json.loads(line)
+            steps[d.pop("step")] = d
+    return steps, f"{steps}\n{out.stderr[-3000:]}\n{rp.stderr[-2000:]}"
