@@ -83,3 +83,17 @@ def test_run_prints_events_unless_quiet(quiet):
         text = rp.stderr
     assert "serving" in text                                   # the banner either way
     assert ("peer 127.0.0.1:" in text) is (not quiet), text
+
+
+@pytest.mark.blackbox
+def test_run_prints_texts_sent_between_commands(tmp_path):
+    """A STATUSTEXT the vehicle sends on its own tick (here ArduCopter's pre-arm report at
+    boot, no command asked for it) reaches the console as one that answers a command does."""
+    parm = tmp_path / "vehicle.parm"
+    parm.write_text("BATT_ARM_VOLT 30\n")
+    with RunProcess("--link", "tcpin:127.0.0.1:0", "--speed", "5", "--params", str(parm)) as rp:
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and "says: PreArm" not in rp.stderr:
+            time.sleep(0.1)
+        text = rp.stderr
+    assert "says: PreArm: Battery 1 below minimum arming voltage" in text, text

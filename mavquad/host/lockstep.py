@@ -49,7 +49,7 @@ class LockstepLoop(RunLoop):
     def run_until(self, end_us: int, until: Callable[[], bool] | None = None) -> bool:
         """Step until vehicle time `end_us`, or until `until()` is true after a poll that
         sent something; True when `until` stopped it."""
-        vehicle, step, poll = self.vehicle, self.vehicle.step, self.endpoint.poll
+        vehicle, step, poll = self.vehicle, self.vehicle.step, self._poll_endpoint
         stats = self.stats
         while vehicle.t_us < end_us:
             step()
@@ -61,14 +61,7 @@ class LockstepLoop(RunLoop):
             if t_us < self._next_poll_us:
                 continue
             self._next_poll_us = t_us + POLL_PERIOD_US
-            try:
-                out = poll(t_us)
-            except Exception as e:
-                stats.handler_errors += 1
-                self._report("poll", e, None)
-                out = None
-            if out:
-                self._send(out)
+            if poll():
                 self._flush()
                 if until is not None and until():
                     return True

@@ -227,20 +227,24 @@ class RunLoop:
             self._log(f"error in {what} {name}: {type(e).__name__}: {e} (kept running)")
 
     # --- the loop -----------------------------------------------------------------------
-    def _poll_endpoint(self) -> None:
+    def _poll_endpoint(self) -> bool:
+        """Send what the endpoint has now and show it to `watch`; whether anything went.
+        The one path for the tick's poll, the answer to a received message and lockstep."""
         try:
             out = self.endpoint.poll(self.vehicle.t_us)
         except Exception as e:
             self.stats.handler_errors += 1
             self._report("poll", e, None)
-            return
-        if out:
-            self._send(out)
-            if self.watch is not None:
-                try:
-                    self.watch(out, self.vehicle.t_us)
-                except Exception as e:       # the console never stops the loop
-                    self._report("console", e, None)
+            return False
+        if not out:
+            return False
+        self._send(out)
+        if self.watch is not None:
+            try:
+                self.watch(out, self.vehicle.t_us)
+            except Exception as e:           # the console never stops the loop
+                self._report("console", e, None)
+        return True
 
     def run(self, should_stop: Callable[[], bool] = lambda: False) -> RunStats:
         """Serve until `should_stop()` or `stop_requested`; returns the measured stats.
@@ -254,7 +258,7 @@ class RunLoop:
         mono = pacer.monotonic_ns
         sel = self._select
         step = vehicle.step
-        poll = self.endpoint.poll
+        poll = self._poll_endpoint
         links = self.links
         hist = stats.late_hist
         last_bin = _LATENESS_BINS - 1
@@ -324,14 +328,7 @@ class RunLoop:
             if vehicle.t_us < next_poll_us:
                 continue
             next_poll_us = vehicle.t_us + POLL_PERIOD_US
-            try:
-                out = poll(vehicle.t_us)
-            except Exception as e:
-                stats.handler_errors += 1
-                self._report("poll", e, None)
-                out = None
-            if out:
-                self._send(out)
+            if poll():                         # every POLL_PERIOD_US, not every tick
                 self._flush()
         stats.ticks += ticks
         stats.late_sum_us += late_sum_ns / 1000.0
