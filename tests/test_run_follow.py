@@ -11,7 +11,7 @@ from pymavlink import mavutil
 from firmware_sim import frames
 from mavquad.host.run_process import RunProcess
 from mavquad.host.session import DEFAULT_HOME
-from support.pymavlink_client import WAIT_S, command, connect_udp, recv, wait_vehicle_heartbeat
+from support.pymavlink_client import command, connect_udp, guided_takeoff, recv, wait_vehicle_heartbeat
 
 pytestmark = pytest.mark.blackbox
 mavlink = mavutil.mavlink
@@ -36,17 +36,8 @@ def test_follow_a_pymavlink_lead():
 
         for name, value in (("FOLL_ENABLE", 1), ("FOLL_OFS_X", -5.0), ("FOLL_OFS_Z", -5.0)):
             _set(gcs, name, value)
-        gcs.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)             # GUIDED
-        assert recv(gcs, "HEARTBEAT", cond=lambda m: m.get_srcSystem() == 1 and m.custom_mode == 4)
-        deadline = time.monotonic() + WAIT_S
-        ack = None
-        while time.monotonic() < deadline:        # pre-arm checks may need a moment
-            ack = command(gcs, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-            if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
-                break
-            time.sleep(0.2)
+        ack = guided_takeoff(gcs, 5.0)
         assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
-        assert command(gcs, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0).result == mavlink.MAV_RESULT_ACCEPTED
         assert recv(gcs, "GLOBAL_POSITION_INT", 30, lambda m: m.relative_alt > 4700) is not None
         report()
         ack = command(gcs, mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 23)

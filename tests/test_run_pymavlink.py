@@ -18,7 +18,8 @@ import pytest
 from pymavlink import mavutil
 
 from mavquad.host.run_process import RunProcess, free_udp_port
-from support.pymavlink_client import WAIT_S, command, connect_udp, recv, wait_vehicle_heartbeat
+from support.pymavlink_client import (WAIT_S, command, connect_udp, guided_takeoff, recv,
+                                      wait_vehicle_heartbeat)
 
 pytestmark = pytest.mark.blackbox
 mavlink = mavutil.mavlink
@@ -288,17 +289,7 @@ def test_guided_takeoff_reaches_altitude(vehicle):
     c = connect_udp(rp.port(0))
     assert wait_vehicle_heartbeat(c) is not None
     c.target_system = 1
-    c.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)       # GUIDED
-    assert recv(c, "HEARTBEAT", cond=lambda m: m.get_srcSystem() == 1 and m.custom_mode == 4)
-    deadline = time.monotonic() + WAIT_S
-    ack = None
-    while time.monotonic() < deadline:            # pre-arm checks may need a moment
-        ack = command(c, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
-        if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
-            break
-        time.sleep(0.2)
-    assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
-    ack = command(c, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5.0)
+    ack = guided_takeoff(c, 5.0)
     assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
     up = recv(c, "GLOBAL_POSITION_INT", 30, lambda m: m.relative_alt > 4700)
     assert up is not None, "did not climb to 5 m"

@@ -46,3 +46,19 @@ def command(c, cmd, *params, timeout=WAIT_S):
     p = list(params) + [0.0] * (7 - len(params))
     c.mav.command_long_send(c.target_system, 1, cmd, 0, *p)
     return recv(c, "COMMAND_ACK", timeout, lambda m: m.command == cmd)
+
+
+def guided_takeoff(c, alt_m: float = 5.0):
+    """ArduCopter's way up: GUIDED (4), arm (retried while pre-arm checks settle), NAV_TAKEOFF
+    to alt_m; returns the take-off's COMMAND_ACK (the caller asserts on it)."""
+    c.mav.set_mode_send(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)       # GUIDED
+    assert recv(c, "HEARTBEAT", cond=lambda m: m.get_srcSystem() == 1 and m.custom_mode == 4)
+    deadline = time.monotonic() + WAIT_S
+    ack = None
+    while time.monotonic() < deadline:            # pre-arm checks may need a moment
+        ack = command(c, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
+        if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
+            break
+        time.sleep(0.2)
+    assert ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED
+    return command(c, mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, alt_m)
