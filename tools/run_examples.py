@@ -93,10 +93,10 @@ RUNS = Example()
 HOVERS = Example(flies=True, lands=False)     # ends with the vehicle holding in the air
 
 def _ne(lat: float, lon: float, lat0: float, lon0: float) -> tuple[float, float]:
-    """North, east [m] of (lat, lon) from (lat0, lon0) (flat earth, short distances)."""
-    r = 6_378_137.0
-    return (math.radians(lat - lat0) * r,
-            math.radians(lon - lon0) * r * math.cos(math.radians(lat0)))
+    """North, east [m] of (lat, lon) from (lat0, lon0): the project's geodesy (frames.py)."""
+    from firmware_sim.frames import ned_from_global
+    n, e, _ = ned_from_global(lat, lon, 0.0, lat0, lon0, 0.0)
+    return n, e
 
 
 def orbit_check(lat: float, lon: float, radius_m: float, height_m: float):
