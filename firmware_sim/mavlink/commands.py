@@ -205,7 +205,8 @@ class Commands:
         if outcome.reason:
             sev = outcome.severity if outcome.severity is not None else (
                 SEVERITY_INFO if outcome.result == ACCEPTED else SEVERITY_WARNING)
-            self._ep.outbox.statustext(outcome.reason, sev, now_us=now_us)
+            # to every peer, held back when repeated (outbox.py: refusal)
+            self._ep.outbox.refusal(outcome.reason, sev, peer=sender.peer, now_us=now_us)
         for m in outcome.follow:
             self._ep.outbox.add(m, sender.peer)
         for m in outcome.broadcast:

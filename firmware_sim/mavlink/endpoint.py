@@ -204,8 +204,8 @@ class MavlinkEndpoint:
         except Exception as exc:                  # noqa: BLE001 - bad input never stops the loop
             self.handler_errors += 1
             self.last_handler_error = exc
-            self.outbox.statustext(f"internal error on {kind}: {type(exc).__name__}", SEVERITY_ERROR,
-                                   now_us=now_us, quiet_us=1_000_000)
+            self.outbox.refusal(f"internal error on {kind}: {type(exc).__name__}", SEVERITY_ERROR,
+                                peer=peer, now_us=now_us)
         self._next_wake_us = 0
 
     def poll(self, now_us: int) -> list[tuple[object, object | None]]:
@@ -493,8 +493,8 @@ class MavlinkEndpoint:
         elif kind == "LOG_REQUEST_END":
             self.log_transfer.request_end(msg, sender)
         else:
-            self.outbox.statustext(self.log_transfer.erase(msg, sender), SEVERITY_WARNING,
-                                   now_us=now_us)
+            self.outbox.refusal(self.log_transfer.erase(msg, sender), SEVERITY_WARNING,
+                                peer=sender.peer, now_us=now_us)
 
     def _on_rc_override(self, msg, sender, now_us):
         if self._for_us(msg):
@@ -512,7 +512,7 @@ class MavlinkEndpoint:
             mavlink.MAVLINK_MSG_ID_SET_MODE, outcome.result, 0, 0, sender.sysid, sender.compid),
             sender.peer)
         if outcome.reason:
-            self.outbox.statustext(outcome.reason, SEVERITY_WARNING, now_us=now_us)
+            self.outbox.refusal(outcome.reason, SEVERITY_WARNING, peer=sender.peer, now_us=now_us)
         self._force_state_check()
 
     def _on_request_data_stream(self, msg, sender, now_us):
@@ -533,7 +533,7 @@ class MavlinkEndpoint:
         self.outbox.add(mavlink.MAVLink_mission_ack_message(
             sender.sysid, sender.compid, result, msg.mission_type), sender.peer)
         if reason:
-            self.outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
+            self.outbox.refusal(reason, SEVERITY_WARNING, peer=sender.peer, now_us=now_us)
         self._force_state_check()
 
     def _on_heartbeat(self, msg, sender, now_us):

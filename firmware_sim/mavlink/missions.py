@@ -70,7 +70,7 @@ class Missions:
 
     def _refuse(self, sender, result: int, mission_type: int, reason: str) -> None:
         self._ack(sender, result, mission_type)
-        self._outbox.statustext(reason, SEVERITY_WARNING, now_us=self._now_us)
+        self._outbox.refusal(reason, SEVERITY_WARNING, peer=sender.peer, now_us=self._now_us)
 
     def _flying_auto(self) -> bool:
         c = self._commander
@@ -93,7 +93,7 @@ class Missions:
         if kind == "MISSION_SET_CURRENT":
             reason = self._set_current(msg.seq)
             if reason:
-                self._outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
+                self._outbox.refusal(reason, SEVERITY_WARNING, peer=sender.peer, now_us=now_us)
             self._outbox.add(self.mission_current(None), sender.peer)
             return
         if kind == "MISSION_ACK":

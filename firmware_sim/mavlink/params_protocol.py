@@ -177,7 +177,8 @@ class ParamProtocol:
         if index is None:
             self._outbox.add(self._error(sender, name, -1, mavlink.MAV_PARAM_ERROR_DOES_NOT_EXIST),
                              sender.peer)
-            self._outbox.statustext(f"unknown parameter {name}", SEVERITY_WARNING)
+            self._outbox.refusal(f"unknown parameter {name}", SEVERITY_WARNING, peer=sender.peer,
+                                 now_us=now_us)
             return
         p = self._table[index]
         try:
@@ -191,7 +192,7 @@ class ParamProtocol:
             reason = str(exc)
             if p.name != p.internal:
                 reason = f"{p.name}: refused ({reason})"
-            self._outbox.statustext(reason, SEVERITY_WARNING, now_us=now_us)
+            self._outbox.refusal(reason, SEVERITY_WARNING, peer=sender.peer, now_us=now_us)
             return
         self._outbox.add(self.value_message(index))
         for i, other in enumerate(self._table):        # the same value under its other names

@@ -134,7 +134,10 @@ def sys_status(s: VehicleStatus, prearm_ok: bool, drop_rate_cpct: int, errors_co
         _int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX),
         _int(s.battery_a * 100.0, -1, INT16_MAX, -1),
         _int(s.battery_remaining_pct, -1, 100, -1),
-        max(0, min(10000, drop_rate_cpct)), min(errors_comm, UINT16_MAX), 0, 0, 0, 0)
+        # errors_comm counts modulo 2**16, as ArduPilot's (GCS_Common.cpp send_sys_status:
+        # the channel's uint16 packet_rx_drop_count): a client that takes differences keeps
+        # seeing new errors, where a count held at 65535 would hide them
+        max(0, min(10000, drop_rate_cpct)), errors_comm & UINT16_MAX, 0, 0, 0, 0)
 
 
 def attitude(s: VehicleStatus):

@@ -41,8 +41,9 @@ def _sysid(ctx, param, value: int) -> int:
     return value
 
 
-def _open_links(urls, sysid: int):
-    from mavquad.transports import LinkError, LinkURLError, open_link, parse_link_url
+def _open_links(urls, sysid: int, limits=None):
+    from mavquad.transports import DEFAULT_LIMITS, LinkError, LinkURLError, open_link, parse_link_url
+    limits = limits or DEFAULT_LIMITS
     specs = []
     for url in urls:
         try:
@@ -52,7 +53,7 @@ def _open_links(urls, sysid: int):
     links = []
     try:
         for i, spec in enumerate(specs):
-            links.append(open_link(spec, sysid, link_id=i))
+            links.append(open_link(spec, sysid, link_id=i, limits=limits))
     except (LinkError, OSError) as e:
         for link in links:
             link.close()
@@ -100,9 +101,18 @@ def _console_to_stderr(quiet: bool) -> None:
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--quiet", is_flag=True,
               help="print only the start-up banner and errors, not the vehicle's events")
+@click.option("--tcp-max-clients", type=click.IntRange(1, 1000), default=16, show_default=True,
+              help="TCP clients served per tcpin link; one more is closed at once (logged)")
+@click.option("--tcp-idle-timeout", type=click.FloatRange(min=0.0), default=60.0, show_default=True,
+              metavar="S", help="close a TCP client that sends no valid MAVLink message for S wall "
+                                "seconds (0: never)")
+@click.option("--udp-max-peers", type=click.IntRange(1, 1000), default=16, show_default=True,
+              help="peers served (sent telemetry) per udpin link; a new one replaces the peer "
+                   "silent longest if it has been silent 5 s, else it is refused (logged)")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, quiet,
+        tcp_max_clients, tcp_idle_timeout, udp_max_peers, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -120,7 +130,10 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
     given = click.get_current_context().get_parameter_source("home_text") != click.core.ParameterSource.DEFAULT
     home = _parse_home(home_text) if given else None
     _console_to_stderr(quiet)
-    opened = _open_links(links or DEFAULT_LINKS, sysid)
+    from mavquad.transports.limits import LinkLimits
+    limits = LinkLimits(tcp_max_clients=tcp_max_clients, tcp_idle_timeout_s=tcp_idle_timeout,
+                        udp_max_peers=udp_max_peers)
+    opened = _open_links(links or DEFAULT_LINKS, sysid, limits)
     stop = {"flag": False}
 
     def _stop(signum, frame):

@@ -12,6 +12,15 @@ polled, without blocking, every `POLL_BEHIND_S` of wall time; a lag beyond `MAX_
 wall time is given up (the clock is re-anchored and the slip counted) rather than burst
 through, so the vehicle never sprints to catch up with a stall.
 
+Input has a budget (input_budget.py): each physics tick earns INPUT_SHARE of its wall
+period for reading and handling messages, at most INPUT_BURST_TICKS ticks' worth saved up;
+a wake handles at most MAX_RECORDS_PER_WAKE reads and stops when the budget is spent.  What
+a read decoded but the budget did not reach waits in a queue (handled first at the next
+wake, before any socket is read); what was not read stays in the kernel's socket buffer,
+and what the kernel drops when that is full is counted (UDP on Linux: SO_RXQ_OVFL) in
+SYS_STATUS errors_comm.  So a flood, however fast, takes at most INPUT_SHARE of the
+machine from the vehicle: at 1x its clock and its heartbeat keep time (tools/flood.py).
+
 Peers handed to the endpoint are `(link_index, key)`; a message the endpoint returns with a
 peer goes to that peer only, with None to every peer of every link. SETUP_SIGNING is handled
 here, at link level: the key applies to the link it arrived on.
@@ -20,10 +29,12 @@ from __future__ import annotations
 
 import select
 import sys
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
 from mavquad.host.clock import RealTimeClock, prepare_realtime
+from mavquad.host.input_budget import MAX_RECORDS_PER_WAKE, InputBudget
 from mavquad.transports.base import Link
 
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
@@ -69,7 +80,10 @@ class RunStats:
     msgs_in: int = 0
     msgs_out: int = 0                    # packets written (one per peer)
     comm_errors: int = 0
+    kernel_drops: int = 0                # datagrams the kernel dropped, buffer full (Linux UDP)
     handler_errors: int = 0              # exceptions raised by the endpoint (kept going)
+    input_s: float = 0.0                 # wall time spent reading and handling input
+    budget_waits: int = 0                # wakes that left input waiting: budget spent
     wall_s: float = 0.0
     vehicle_s: float = 0.0
     late_max_us: float = 0.0
@@ -98,7 +112,9 @@ class RunStats:
             "late_p99_us": self.late_quantile_us(0.99),
             "late_max_us": round(self.late_max_us, 1),
             "slips": self.slips, "msgs_in": self.msgs_in, "msgs_out": self.msgs_out,
-            "comm_errors": self.comm_errors, "handler_errors": self.handler_errors,
+            "comm_errors": self.comm_errors, "kernel_drops": self.kernel_drops,
+            "handler_errors": self.handler_errors, "input_s": round(self.input_s, 3),
+            "budget_waits": self.budget_waits,
         }
 
 
@@ -135,6 +151,9 @@ class RunLoop:
         self._log = log or (lambda text: print(f"mavquad: {text}", file=sys.stderr, flush=True))
         self._reported: set[str] = set()
         self.stop_requested = False
+        # decoded messages a wake's budget did not reach: (link, peer, msg), oldest first
+        self._pending: deque = deque()
+        self._kernel_drops_seen = [0] * len(self.links)
 
     # --- inbound ------------------------------------------------------------------------
     def _fd_map(self) -> dict:
@@ -144,26 +163,70 @@ class RunLoop:
                 m[fd] = link
         return m
 
-    def _receive(self, ready, fd_map) -> None:
-        t_us = self.vehicle.t_us
-        for fd in ready:
-            link = fd_map.get(fd)
-            if link is None:
-                continue
-            for rec in link.read(fd):
-                if rec.errors:
-                    self.stats.comm_errors += rec.errors
-                    self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors)
-                peer = (link.link_id, rec.key)
-                for msg in rec.msgs:
-                    self.stats.msgs_in += 1
-                    if self.tlog is not None:
-                        self.tlog.write(t_us, msg.get_msgbuf())
-                    if msg.get_msgId() == MSG_ID_SETUP_SIGNING:
-                        self._setup_signing(link, msg)
-                        continue
-                    self._call("handle", self.endpoint.handle, msg, peer, t_us)
+    def _receive(self, ready, fd_map, end_ns: float | None = None,
+                 max_records: int = MAX_RECORDS_PER_WAKE) -> bool:
+        """Read the `ready` fds and hand what they hold to the endpoint.  With `end_ns`
+        (wall time, the pacer's monotonic clock) stop when it has passed, and read at most
+        `max_records` records: the messages decoded but not handled wait in `_pending`,
+        handled first next time, and the fds not read keep their data.  Returns True when
+        everything ready was handled (nothing left waiting for the budget)."""
+        done = self._handle_pending(end_ns)
+        if done:
+            mono = self.pacer.monotonic_ns
+            records = 0
+            for fd in ready:
+                link = fd_map.get(fd)
+                if link is None:
+                    continue
+                for rec in link.read(fd):
+                    if rec.errors:
+                        self.stats.comm_errors += rec.errors
+                        self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors)
+                    if rec.msgs:
+                        peer = (link.link_id, rec.key)
+                        self._pending.extend((link, peer, m) for m in rec.msgs)
+                        if not self._handle_pending(end_ns):
+                            done = False
+                            break
+                    records += 1
+                    if end_ns is not None and (records >= max_records or mono() >= end_ns):
+                        done = False          # the rest stays in the kernel buffer
+                        break
+                if not done:
+                    break
         self._collect_gone()
+        return done
+
+    def _handle_pending(self, end_ns: float | None) -> bool:
+        """Handle the waiting messages, oldest first, until `end_ns`; True when none is left."""
+        pending = self._pending
+        if not pending:
+            return True
+        mono = self.pacer.monotonic_ns
+        t_us = self.vehicle.t_us
+        tlog = self.tlog
+        while pending:
+            link, peer, msg = pending.popleft()
+            self.stats.msgs_in += 1
+            if tlog is not None:
+                tlog.write(t_us, msg.get_msgbuf())
+            if msg.get_msgId() == MSG_ID_SETUP_SIGNING:
+                self._setup_signing(link, msg)
+            else:
+                self._call("handle", self.endpoint.handle, msg, peer, t_us)
+            if end_ns is not None and pending and mono() >= end_ns:
+                return False
+        return True
+
+    def _count_kernel_drops(self) -> None:
+        """Datagrams the kernel dropped since the last look (each link's running count)."""
+        for i, link in enumerate(self.links):
+            total = link.kernel_drops
+            new = total - self._kernel_drops_seen[i]
+            if new > 0:
+                self._kernel_drops_seen[i] = total
+                self.stats.kernel_drops += new
+                self._call("count_comm_error", self.endpoint.count_comm_error, new)
 
     def _collect_gone(self) -> None:
         for link in self.links:
@@ -171,6 +234,10 @@ class RunLoop:
                 gone, link.gone = link.gone, []
                 for key in gone:
                     self._call("peer_gone", self.endpoint.peer_gone, (link.link_id, key))
+            if link.notes:
+                notes, link.notes = link.notes, []
+                for text in notes:
+                    self._log(text)
 
     def _setup_signing(self, link: Link, msg) -> None:
         """SETUP_SIGNING: the key for this link (all zero switches signing off)."""
@@ -269,10 +336,13 @@ class RunLoop:
         fd_map = self._fd_map()
         fds = list(fd_map)
         fd_version = self._fd_signature()
+        budget = InputBudget(pacer.deadline_ns(tick_us) - pacer.deadline_ns(0))
+        pending = self._pending
         wall0_ns = mono()
         t_start_us = vehicle.t_us
         next_house_ns = wall0_ns
         last_poll_ns = wall0_ns
+        input_ns = 0
         self._poll_endpoint()                 # the first heartbeat goes out at once
         self._flush()
         next_tick_us = vehicle.t_us + tick_us
@@ -285,23 +355,36 @@ class RunLoop:
             deadline_ns = pacer.deadline_ns(next_tick_us)
             early_ns = deadline_ns - now_ns
             if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
+                timeout_s = early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0
+                left_ns = budget.available_ns(ticks)
+                ready = ()
                 try:
-                    ready = sel(fds, (), (), early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0)[0]
+                    if left_ns <= 0:
+                        # input has had its share: wait for the tick without reading (the
+                        # kernel buffers what arrives meanwhile)
+                        if timeout_s:
+                            sel((), (), (), timeout_s)
+                    elif not pending:
+                        ready = sel(fds, (), (), timeout_s)[0]
                 except InterruptedError:       # a signal: go round, check should_stop
-                    ready = ()
+                    pass
                 except (OSError, ValueError):  # an fd closed under us: rebuild the set
-                    ready = ()
                     fd_map = self._fd_map()
                     fds = list(fd_map)
                 last_poll_ns = mono()
-                if ready:
-                    self._receive(ready, fd_map)
+                if ready or (pending and left_ns > 0):
+                    if not self._receive(ready, fd_map, last_poll_ns + left_ns):
+                        stats.budget_waits += 1
                     if self._fd_signature() != fd_version:     # TCP accept/close
                         fd_map = self._fd_map()
                         fds = list(fd_map)
                         fd_version = self._fd_signature()
                     self._poll_endpoint()      # answer now, not at the next tick
                     self._flush()
+                    t_ns = mono()
+                    budget.spend(t_ns - last_poll_ns)
+                    input_ns += t_ns - last_poll_ns
+                    last_poll_ns = t_ns
                 if last_poll_ns >= next_house_ns:
                     next_house_ns = last_poll_ns + 100_000_000
                     self._housekeeping()
@@ -331,6 +414,7 @@ class RunLoop:
             if poll():                         # every POLL_PERIOD_US, not every tick
                 self._flush()
         stats.ticks += ticks
+        stats.input_s += input_ns * 1e-9
         stats.late_sum_us += late_sum_ns / 1000.0
         stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
         stats.msgs_out = sum(link.packets_out for link in links)
@@ -349,6 +433,7 @@ class RunLoop:
         for link in self.links:
             link.housekeeping()
         self._collect_gone()
+        self._count_kernel_drops()
         if self.housekeeping is not None:
             try:
                 self.housekeeping()

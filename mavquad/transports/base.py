@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Callable, Hashable, Iterable, NamedTuple
 
 from mavquad.transports.channel import Channel
+from mavquad.transports.limits import DEFAULT_LIMITS, NOTE_EVERY_S, LinkLimits
 from mavquad.transports.url import LinkSpec
 
 
@@ -29,8 +30,10 @@ class Link:
 
     stream = False         # TCP and serial keep parser state between reads
 
-    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
+                 limits: LinkLimits = DEFAULT_LIMITS):
         self.spec = spec
+        self.limits = limits
         self.sysid = sysid
         self.link_id = link_id
         self._channels: dict[Hashable, Channel] = {}
@@ -41,14 +44,19 @@ class Link:
         self.packets_out = 0
         self.fd_version = 0                 # bumped whenever fds() changes (accept, close)
         self.bytes_dropped = 0              # could not be written (slow reader, no station)
+        self.kernel_drops = 0               # datagrams the kernel dropped, receive buffer full
+        self.notes: list[str] = []          # one-line events for the log (limits reached)
+        self._noted: dict[str, float] = {}  # note kind -> wall time last noted
 
     # --- subclass interface -------------------------------------------------------------
     def fds(self) -> list:
         """Objects with fileno() (or ints) to select on for reading."""
         raise NotImplementedError
 
-    def read(self, fd) -> list[Received]:
-        """Read what `fd` has (never blocks)."""
+    def read(self, fd) -> Iterable[Received]:
+        """Read what `fd` has (never blocks).  The runtime may stop taking records early
+        (its input budget): a link that yields several per call produces them lazily, so
+        what was not taken is still in the kernel's buffer."""
         raise NotImplementedError
 
     def _write(self, key: Hashable, data: bytes) -> None:
@@ -66,6 +74,14 @@ class Link:
 
     def housekeeping(self) -> None:
         """Slow chores (forget silent peers); called about every 100 ms."""
+
+    def _note(self, kind: str, text: str, now_s: float, every_s: float = NOTE_EVERY_S) -> None:
+        """A line for the log, at most once per `every_s` per kind (a flood of refused
+        clients is one line every few seconds, not one per client)."""
+        last = self._noted.get(kind)
+        if last is None or now_s - last >= every_s:
+            self._noted[kind] = now_s
+            self.notes.append(f"{self.describe()}: {text}")
 
     # --- peers and channels -------------------------------------------------------------
     def _new_channel(self) -> Channel:

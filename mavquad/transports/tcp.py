@@ -1,28 +1,37 @@
 """`tcpin:HOST:PORT`: a TCP server; every connected client is a peer from the moment it
 connects (ArduPilot SITL's TCP port sends at once too) and is dropped when it closes or
-resets. A client that stops reading loses whole packets once its buffer is full.
+resets. A client that stops reading loses whole packets once its buffer is full (each
+client's outgoing queue is bounded: transports/stream.py, 64 KiB).
+
+Bounds (transports/limits.py, the run options --tcp-max-clients and --tcp-idle-timeout): at
+most `limits.tcp_max_clients` clients (one more is accepted and closed at once, with a log
+line), and a client that has sent no valid MAVLink message for `limits.tcp_idle_timeout_s`
+is closed (a log line too), so connections that never speak cannot hold every place.  A
+read takes at most _RECV_BYTES, so one client's burst is parsed a piece at a time.
 """
 from __future__ import annotations
 
 import errno
 import socket
+import time
 from typing import Hashable
 
 from mavquad.transports.base import Link, Received
+from mavquad.transports.limits import DEFAULT_LIMITS, LinkLimits
 from mavquad.transports.stream import StreamWriter
 from mavquad.transports.udp import _bind_error, _resolve
 from mavquad.transports.url import LinkSpec
 
-_MAX_CLIENTS = 16
-_RECV_BYTES = 65536
+_RECV_BYTES = 16384
 
 
 class _Client:
-    def __init__(self, sock: socket.socket, addr):
+    def __init__(self, sock: socket.socket, addr, now_s: float):
         self.sock = sock
         self.addr = addr
         self.writer = StreamWriter(self._send_some)
         self.dead = False
+        self.last_valid_s = now_s          # wall time of its last valid message (or connect)
 
     def _send_some(self, data: bytes) -> int:
         try:
@@ -37,8 +46,9 @@ class _Client:
 class TcpInLink(Link):
     stream = True
 
-    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
-        super().__init__(spec, sysid, link_id)
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
+                 limits: LinkLimits = DEFAULT_LIMITS):
+        super().__init__(spec, sysid, link_id, limits)
         addr = _resolve(spec.host, spec.port, spec.url or str(spec))
         self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -52,6 +62,8 @@ class TcpInLink(Link):
         self._clients: dict[Hashable, _Client] = {}
         self._by_fd: dict[int, Hashable] = {}
         self._next_id = 0
+        self.clients_refused = 0           # connections closed at once: the limit was reached
+        self.clients_idle_closed = 0
 
     def describe(self) -> str:
         host, port = self.server.getsockname()[:2]
@@ -78,6 +90,8 @@ class TcpInLink(Link):
             self._remove(key)
             return []
         msgs, errors = self._channels[key].decode(data)
+        if msgs:
+            client.last_valid_s = time.monotonic()
         return [Received(key, msgs, errors)]
 
     def _accept(self) -> None:
@@ -90,14 +104,19 @@ class TcpInLink(Link):
                 if e.errno in (errno.EMFILE, errno.ENFILE, errno.ENOBUFS, errno.ENOMEM):
                     return
                 continue
-            if len(self._clients) >= _MAX_CLIENTS:
+            now = time.monotonic()
+            if len(self._clients) >= self.limits.tcp_max_clients:
                 sock.close()
+                self.clients_refused += 1
+                self._note("refuse", f"{self.limits.tcp_max_clients} TCP clients connected "
+                           f"(--tcp-max-clients): refused {addr[0]}:{addr[1]} "
+                           f"({self.clients_refused} refused so far)", now)
                 continue
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             key = ("tcp", self._next_id, tuple(addr[:2]))
             self._next_id += 1
-            self._clients[key] = _Client(sock, addr)
+            self._clients[key] = _Client(sock, addr, now)
             self._by_fd[sock.fileno()] = key
             self.fd_version += 1
             self._add_peer(key)
@@ -133,6 +152,15 @@ class TcpInLink(Link):
 
     def housekeeping(self) -> None:
         self.flush()
+        timeout_s = self.limits.tcp_idle_timeout_s
+        if timeout_s > 0:
+            now = time.monotonic()
+            for key, client in list(self._clients.items()):
+                if now - client.last_valid_s >= timeout_s:
+                    self.clients_idle_closed += 1
+                    self._note("idle", f"closed TCP client {client.addr[0]}:{client.addr[1]}: "
+                               f"no MAVLink message for {timeout_s:g} s (--tcp-idle-timeout)", now, 0.0)
+                    self._remove(key)
 
     def close(self) -> None:
         for key in list(self._clients):

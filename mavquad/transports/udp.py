@@ -5,19 +5,31 @@ A datagram is decoded on its own; a sender becomes a peer only with a valid mess
 (garbage and UNKNOWN_n ids never make one). On Linux an ICMP port-unreachable for a udpin
 peer (its socket closed) removes it at once through the socket error queue; a peer silent
 for `PEER_TIMEOUT_S` is forgotten too, so a client that goes away costs nothing.
+
+A udpin link serves at most `limits.udp_max_peers` peers (telemetry goes to each, so this
+bounds what the vehicle sends): a new sender past the limit takes the place of the peer
+silent longest if that one has been silent `limits.udp_evict_idle_s` or more, else it is
+refused (its messages dropped, a log line every few seconds).  On Linux the kernel's count
+of datagrams dropped for a full receive buffer comes with each datagram (SO_RXQ_OVFL) and
+is kept in `kernel_drops` (the run loop reads only what its input budget allows; the
+kernel buffer holds the rest).
 """
 from __future__ import annotations
 
 import errno
 import socket
+import struct
 import sys
 import time
-from typing import Hashable
+from typing import Hashable, Iterator
 
 from mavquad.transports.base import Link, LinkError, Received
+from mavquad.transports.limits import DEFAULT_LIMITS, LinkLimits
 from mavquad.transports.url import LinkSpec
 
 _IP_RECVERR = 11            # Linux <linux/in.h>; not exported by Python's socket module
+_SO_RXQ_OVFL = 40           # Linux <asm-generic/socket.h>: a uint32 count of dropped datagrams
+_CMSG_SPACE = 64            # room for that one control message
 _MAX_DATAGRAM = 65535
 PEER_TIMEOUT_S = 300.0      # wall seconds without a datagram before a udpin peer is dropped
 _READS_PER_WAKEUP = 64      # bound the work one readable socket can cause per loop
@@ -46,13 +58,20 @@ def _bind_error(url: str, e: OSError) -> LinkError:
 
 
 class _UdpLink(Link):
-    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
-        super().__init__(spec, sysid, link_id)
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
+                 limits: LinkLimits = DEFAULT_LIMITS):
+        super().__init__(spec, sysid, link_id, limits)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
+        self._overflow_count = False
         if sys.platform.startswith("linux"):
             try:
                 self.sock.setsockopt(socket.IPPROTO_IP, _IP_RECVERR, 1)
+            except OSError:
+                pass
+            try:
+                self.sock.setsockopt(socket.SOL_SOCKET, _SO_RXQ_OVFL, 1)
+                self._overflow_count = True
             except OSError:
                 pass
         self._last_heard: dict[Hashable, float] = {}
@@ -94,23 +113,36 @@ class _UdpLink(Link):
     def _unreachable(self, addr) -> None:
         """A peer's port is closed."""
 
-    def read(self, fd) -> list[Received]:
-        out: list[Received] = []
+    def read(self, fd) -> Iterator[Received]:
+        """One record per datagram, lazily: a datagram the runtime does not take is still
+        in the kernel's buffer."""
         for addr in self._drain_errors():
             self._unreachable(addr)
         now = time.monotonic()
+        sock = self.sock
         for _ in range(_READS_PER_WAKEUP):
             try:
-                data, addr = self.sock.recvfrom(_MAX_DATAGRAM)
+                if self._overflow_count:
+                    data, anc, _flags, addr = sock.recvmsg(_MAX_DATAGRAM, _CMSG_SPACE)
+                    if anc:
+                        self._read_overflow(anc)
+                else:
+                    data, addr = sock.recvfrom(_MAX_DATAGRAM)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:      # ECONNREFUSED etc. signalled on recv: see the error queue
                 for a in self._drain_errors():
                     self._unreachable(a)
                 continue
-            addr = tuple(addr[:2])
-            out.append(self._datagram(addr, data, now))
-        return out
+            yield self._datagram(tuple(addr[:2]), data, now)
+
+    def _read_overflow(self, anc) -> None:
+        """SO_RXQ_OVFL: the socket's running count of datagrams dropped (uint32, wraps)."""
+        for level, kind, cdata in anc:
+            if level == socket.SOL_SOCKET and kind == _SO_RXQ_OVFL and len(cdata) >= 4:
+                total = struct.unpack("=I", cdata[:4])[0]
+                seen = self.kernel_drops & 0xFFFFFFFF
+                self.kernel_drops += (total - seen) & 0xFFFFFFFF
 
     def housekeeping(self) -> None:
         now = time.monotonic()
@@ -130,8 +162,9 @@ class UdpOutLink(_UdpLink):
 
     Binds to loopback when the station is on loopback, so nothing listens beyond it."""
 
-    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
-        super().__init__(spec, sysid, link_id)
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
+                 limits: LinkLimits = DEFAULT_LIMITS):
+        super().__init__(spec, sysid, link_id, limits)
         self.dest = _resolve(spec.host, spec.port, spec.url or str(spec))
         if self.dest[0].endswith(".255") or self.dest[0] == "255.255.255.255":
             self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST, 1)
@@ -157,14 +190,17 @@ class UdpOutLink(_UdpLink):
 class UdpInLink(_UdpLink):
     """Listen on HOST:PORT; every address that sends a valid message becomes a peer."""
 
-    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0):
-        super().__init__(spec, sysid, link_id)
+    def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
+                 limits: LinkLimits = DEFAULT_LIMITS):
+        super().__init__(spec, sysid, link_id, limits)
         addr = _resolve(spec.host, spec.port, spec.url or str(spec))
         try:
             self.sock.bind(addr)
         except OSError as e:
             self.sock.close()
             raise _bind_error(spec.url or str(spec), e) from None
+        self.peers_refused = 0              # valid datagrams from senders past the limit
+        self.peers_evicted = 0
 
     def _datagram(self, addr, data: bytes, now: float) -> Received:
         ch = self._channels.get(addr)
@@ -173,10 +209,32 @@ class UdpInLink(_UdpLink):
             ch = self._new_channel()
         msgs, errors = ch.decode(data)
         if msgs:
+            if provisional and not self._make_room(now):
+                self.peers_refused += 1
+                return Received(addr, [], errors)
             if provisional:
                 self._add_peer(addr, ch)
             self._last_heard[addr] = now
         return Received(addr, msgs, errors)
+
+    def _make_room(self, now: float) -> bool:
+        """Whether a new peer can join: below the limit, or the peer silent longest has
+        been silent udp_evict_idle_s and gives its place up."""
+        limits = self.limits
+        if len(self._channels) < limits.udp_max_peers:
+            return True
+        if self._last_heard:
+            idlest = min(self._last_heard, key=self._last_heard.__getitem__)
+            idle_s = now - self._last_heard[idlest]
+            if idle_s >= limits.udp_evict_idle_s:
+                self.peers_evicted += 1
+                self._unreachable(idlest)
+                self._note("evict", f"{limits.udp_max_peers} UDP peers (--udp-max-peers): "
+                           f"{idlest[0]}:{idlest[1]}, silent {idle_s:.0f} s, replaced by a new peer", now)
+                return True
+        self._note("refuse", f"{limits.udp_max_peers} UDP peers (--udp-max-peers), none silent "
+                   f"{limits.udp_evict_idle_s:g} s: new senders refused ({self.peers_refused + 1} so far)", now)
+        return False
 
     def _unreachable(self, addr) -> None:
         self._last_heard.pop(addr, None)

@@ -1,0 +1,39 @@
+"""How much wall time the run loop may give to input (reading sockets, handling messages,
+sending the answers) before it steps the vehicle again.
+
+Each physics tick earns INPUT_SHARE of the tick's wall period (at --speed 1 and 1 kHz
+physics: 0.5 ms per 1 ms tick); what is not used is saved up to INPUT_BURST_TICKS ticks'
+worth (a burst -- a mission upload, ten clients connecting -- is handled at once), and what
+a wake overspends (a datagram holding many messages) is paid back by the next ticks before
+any socket is read again.  So however fast input arrives, it takes at most INPUT_SHARE of
+the loop's time on average and the vehicle at least the rest: at 1x a tick costs about
+20 us, and the vehicle keeps time.  The tokens are counted lazily (from the tick count at
+each wake), so the tick path costs nothing extra.
+"""
+from __future__ import annotations
+
+INPUT_SHARE = 0.5            # of each tick's wall period input may use while input waits
+INPUT_BURST_TICKS = 20       # unused budget kept at most this many ticks' worth
+MIN_BURST_NS = 2_000_000     # ... and at least 2 ms (at high --speed a tick is microseconds)
+MAX_RECORDS_PER_WAKE = 64    # reads (datagrams, stream chunks) handled per wake at most
+
+
+class InputBudget:
+    """Tokens of wall time [ns] earned per tick, spent by input (may go negative: a debt)."""
+
+    def __init__(self, tick_wall_ns: float, share: float = INPUT_SHARE,
+                 burst_ticks: int = INPUT_BURST_TICKS, min_burst_ns: float = MIN_BURST_NS):
+        self.earn_ns = share * tick_wall_ns
+        self.cap_ns = max(self.earn_ns * burst_ticks, float(min_burst_ns))
+        self.tokens_ns = self.cap_ns
+        self._ticks = 0
+
+    def available_ns(self, ticks: int) -> float:
+        """The budget left [ns] once `ticks` ticks in all have run (<= 0: spent)."""
+        if ticks != self._ticks:
+            self.tokens_ns = min(self.cap_ns, self.tokens_ns + (ticks - self._ticks) * self.earn_ns)
+            self._ticks = ticks
+        return self.tokens_ns
+
+    def spend(self, ns: float) -> None:
+        self.tokens_ns -= ns
