@@ -87,8 +87,9 @@ class Autopilot:
         """Messages to send now: (pymavlink message, peer), peer None meaning every peer."""
         return self._endpoint.poll(t_us)
 
-    def count_comm_error(self, n: int = 1) -> None:
-        """A transport dropped `n` packets (bad CRC, garbage): SYS_STATUS's drop rate."""
+    def count_comm_error(self, n: int = 1, peer=None) -> None:
+        """A transport dropped `n` packets (bad CRC, garbage) from `peer` (a fleet routes
+        by it; one vehicle counts them all): SYS_STATUS's drop rate."""
         self._endpoint.count_comm_error(n)
 
     def peer_gone(self, peer) -> None:

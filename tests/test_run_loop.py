@@ -57,7 +57,7 @@ class FakeEndpoint:
                 0, 0, 0, 0, 12000, -1, -1, 0, self.errors, 0, 0, 0, 0), None))
         return out
 
-    def count_comm_error(self, n: int = 1) -> None:
+    def count_comm_error(self, n: int = 1, peer=None) -> None:
         self.errors += n
 
     def peer_gone(self, peer) -> None:

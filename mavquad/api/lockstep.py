@@ -79,7 +79,29 @@ class LockstepConnection(mavutil.mavfile):
             except ParamError as e:
                 self._session.close()
                 raise ValueError(f"params: {e}") from None
-        self._loop: LockstepLoop = self._session.loop
+        self._setup(self._session.loop, self._link, profile=profile,
+                    source_system=source_system, source_component=source_component,
+                    blocking_limit_s=blocking_limit_s, owner=True)
+
+    @classmethod
+    def _member(cls, assembly, loop, link, *, profile: str, source_system: int = 255,
+                source_component: int = 0,
+                blocking_limit_s: float = DEFAULT_BLOCKING_LIMIT_S) -> "LockstepConnection":
+        """A connection to one vehicle of a lockstep fleet (LockstepFleet): its own link,
+        the fleet's loop; closing it leaves the fleet running (close the fleet)."""
+        self = cls.__new__(cls)
+        self._session = assembly
+        self._link = link
+        self._setup(loop, link, profile=profile, source_system=source_system,
+                    source_component=source_component, blocking_limit_s=blocking_limit_s,
+                    owner=False)
+        return self
+
+    def _setup(self, loop, link, *, profile: str, source_system: int, source_component: int,
+               blocking_limit_s: float, owner: bool) -> None:
+        self._loop = loop
+        self._link = link
+        self._owner = owner
         self._rx = bytearray()
         self._closed = False
         self.blocking_limit_s = float(blocking_limit_s)
@@ -225,7 +247,8 @@ class LockstepConnection(mavutil.mavfile):
         """Save parameters and the mission (when a file was given), close the tlog."""
         if not self._closed:
             self._closed = True
-            self._session.close()
+            if self._owner:
+                self._session.close()
 
     def stats(self) -> dict:
         """The loop's counters (ticks, vehicle seconds, messages in and out)."""

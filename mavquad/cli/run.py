@@ -98,11 +98,24 @@ def _console_to_stderr(quiet: bool) -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
+@click.option("--count", type=int, default=1, show_default=True, metavar="N",
+              help="fly N vehicles in this process (sysids from --instance + 1, each on its own "
+                   "ports: docs/RUN.md, Fleets)")
+@click.option("--instance", type=int, default=None, metavar="I",
+              help="the first vehicle's SITL instance number: sysid I + 1 and instance I's ports "
+                   "(udp 14550 and 14540 + I; ardupilot also tcp 5760 + 10 I)")
+@click.option("--spacing", "spacing_m", type=float, default=5.0, show_default=True, metavar="M",
+              help="a fleet's homes: M metres apart, due east of --home (or on a grid)")
+@click.option("--layout", type=click.Choice(["line", "grid"]), default="line", show_default=True,
+              help="a fleet's homes on a line due east or on a grid (north rows, east columns)")
+@click.option("--port-step", type=click.IntRange(0, 1000), default=10, show_default=True,
+              metavar="K", help="with --count and --link: vehicle k's ports are the link's + k K")
 @click.option("--quiet", is_flag=True,
               help="print only the start-up banner and errors, not the vehicle's events")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir,
+        count, instance, spacing_m, layout, port_step, quiet, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -120,6 +133,10 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
     given = click.get_current_context().get_parameter_source("home_text") != click.core.ParameterSource.DEFAULT
     home = _parse_home(home_text) if given else None
     _console_to_stderr(quiet)
+    if count != 1 or instance is not None:
+        _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
+                   count, instance, spacing_m, layout, port_step, stats_out)
+        return
     opened = _open_links(links or DEFAULT_LINKS, sysid)
     stop = {"flag": False}
 
@@ -146,6 +163,83 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
         else:
             for link in opened:
                 link.close()
+        for s, h in old.items():
+            signal.signal(s, h)
+    if stats_out:
+        click.echo(json.dumps(stats.summary()), err=True)
+
+
+def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
+               count, instance, spacing_m, layout, port_step, stats_out):
+    """--count / --instance: lay the fleet out (one line per problem), open every vehicle's
+    links, serve them in one loop (one vehicle: the plain Session with instance I's
+    conventions)."""
+    from mavquad.host.instances import FleetError, layout_fleet
+    ctx = click.get_current_context()
+    sysid_given = ctx.get_parameter_source("sysid") != click.core.ParameterSource.DEFAULT
+    if home is None:
+        from mavquad.host.session import DEFAULT_HOME as _HOME, planned_home
+        home = (planned_home(mission_path) if mission_path else None) or _HOME
+    if log_dir is not None and count > 1:
+        from mavquad.io.tlog import log_directory
+        try:
+            log_directory(log_dir)
+        except (OSError, ValueError) as e:
+            raise click.ClickException(f"--log {e}") from None
+    try:
+        members = layout_fleet(count=count, profile=profile, home=home, links=list(links) or None,
+                               instance=instance or 0, sysid=sysid if sysid_given else None,
+                               spacing_m=spacing_m, layout=layout, port_step=port_step,
+                               params_path=params_path, log_dir=log_dir)
+    except FleetError as e:
+        raise click.ClickException(str(e)) from None
+    from mavquad.transports import LinkError, open_link
+    opened: list[list] = []
+    n = 0
+    try:
+        for m in members:
+            mine = []
+            opened.append(mine)
+            for spec in m.links:
+                mine.append(open_link(spec, m.sysid, link_id=n))
+                n += 1
+    except (LinkError, OSError) as e:
+        for mine in opened:
+            for link in mine:
+                link.close()
+        raise click.ClickException(f"vehicle sysid {m.sysid}: {e}") from None
+    stop = {"flag": False}
+
+    def _stop(signum, frame):
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    session = None
+    try:
+        from mavquad.host.session import Session, SessionError
+        from mavquad.host.fleet import FleetSession
+        try:
+            if len(members) == 1:
+                m = members[0]
+                session = Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
+                                  home=m.home, params_path=m.params_path, seed=seed,
+                                  log_dir=m.log_dir, mission_path=mission_path)
+            else:
+                session = FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
+                                       mission_path=mission_path)
+        except SessionError as e:
+            raise click.ClickException(str(e)) from None
+        for line in session.banner():
+            click.echo(f"mavquad: {line}", err=True)
+        sys.stderr.flush()
+        stats = session.run(lambda: stop["flag"])
+    finally:
+        if session is not None:
+            session.close()
+        else:
+            for mine in opened:
+                for link in mine:
+                    link.close()
         for s, h in old.items():
             signal.signal(s, h)
     if stats_out:

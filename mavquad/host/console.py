@@ -38,8 +38,10 @@ def describe_owner(owner) -> str:
 
 
 class Console:
-    def __init__(self, links, commander, log: logging.Logger = LOG):
-        self._links = links
+    def __init__(self, links, commander, log: logging.Logger = LOG, who: str = ""):
+        """who: put before each line (a fleet's "sysid 2: ")."""
+        self._links = {link.link_id: link for link in links}
+        self._who = who
         self._commander = commander
         self._log = log
         self._peers: set = set()
@@ -47,13 +49,13 @@ class Console:
         self._chunks: dict[int, list[str]] = {}
 
     def _say(self, t_us: int, text: str, level: int = logging.INFO) -> None:
-        self._log.log(level, "[%8.2f s] %s", t_us / 1e6, text)
+        self._log.log(level, "[%8.2f s] %s%s", t_us / 1e6, self._who, text)
 
     # --- called by the host ---------------------------------------------------------------
     def tick(self, t_us: int) -> None:
         """Peers and the commander's state (the host's housekeeping, about every 100 ms)."""
         now = set()
-        for link in self._links:
+        for link in self._links.values():
             for key in link.peers():
                 now.add((link.link_id, key))
                 if (link.link_id, key) not in self._peers:

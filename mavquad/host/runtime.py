@@ -48,8 +48,8 @@ class Endpoint(Protocol):
     def poll(self, now_us: int) -> list:
         """[(message, peer or None = every peer of every link)] to send now."""
 
-    def count_comm_error(self, n: int = 1) -> None:
-        """A link dropped `n` packets (bad CRC, garbage)."""
+    def count_comm_error(self, n: int = 1, peer=None) -> None:
+        """A link dropped `n` packets (bad CRC, garbage) from `peer`."""
 
     def peer_gone(self, peer) -> None:
         """A link dropped a client (e.g. its TCP connection closed)."""
@@ -153,7 +153,8 @@ class RunLoop:
             for rec in link.read(fd):
                 if rec.errors:
                     self.stats.comm_errors += rec.errors
-                    self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors)
+                    self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors,
+                               (link.link_id, rec.key))
                 peer = (link.link_id, rec.key)
                 for msg in rec.msgs:
                     self.stats.msgs_in += 1

@@ -7,6 +7,7 @@ the links.
 """
 from __future__ import annotations
 
+import sys
 import time
 
 import numpy as np
@@ -52,15 +53,20 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     return store
 
 
-class Session:
-    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
-                 home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop):
-        """home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where
-        QGC planned the take-off), else DEFAULT_HOME.  loop_cls: the loop that serves the
-        links (host/lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
-        self.links = links
+class VehicleAssembly:
+    """One vehicle's own parts, without links or a loop: its parameter store and --params
+    file, plant, battery, flight controller (the Autopilot), the Vehicle that steps both,
+    the mission, fence and rally kept beside the parameters, and its .tlog.  `Session`
+    serves one over its links; mavquad.host.fleet.FleetSession serves several in one loop.
+
+    home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where QGC
+    planned the take-off), else DEFAULT_HOME.  log_dir: the directory of its .tlog (created
+    if missing, its parent must exist)."""
+
+    def __init__(self, *, sysid: int = 1, profile: str = "ardupilot", home=None,
+                 params_path=None, seed: int = 0, log_dir=None, mission_path=None):
         self.warnings: list[str] = []
+        self.report_error = _report_to_stderr   # the loop's reporter, once there is one
         if home is None:
             home = planned_home(mission_path) if mission_path else None
             if home is not None:
@@ -72,6 +78,7 @@ class Session:
         self.params = build_params(profile)
         self.param_file = None
         self.sysid = sysid
+        self.profile = profile
         if params_path:
             self.param_file = ParamFile(self.params, params_path, sysid=sysid,
                                         stack=STACK_NAMES.get(profile))
@@ -110,13 +117,6 @@ class Session:
         self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
         self._land_at_home()
         self._init_mission(params_path, mission_path)
-        self.console = Console(links, self.autopilot.commander)
-        self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
-                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
-                            log=log, watch=self.console.sent)
-        self.speed = speed
-        self.sysid = sysid
-        self.profile = profile
 
     # --- the Autopilot's parts, read-only (tests and tools inspect them) ----------------
     @property
@@ -141,7 +141,7 @@ class Session:
         try:
             self.plans.save_changed()
         except OSError as e:
-            self.loop._report("mission save", e, None)
+            self.report_error("mission save", e)
 
     def _land_at_home(self) -> None:
         """Landed, level, rotors stopped, at the origin (and the battery full again)."""
@@ -168,16 +168,49 @@ class Session:
             return str(e)
         return warnings[0] if warnings else None
 
-    def _housekeeping(self) -> None:
-        self.console.tick(self.vehicle.t_us)
+    def save_files(self) -> None:
+        """The slow chores of the vehicle's files (the host's housekeeping, ~100 ms):
+        changed mission and parameters saved, the tlog flushed."""
         self._save_mission()
         if self.param_file is not None:
             try:
                 self.param_file.maybe_save(time.monotonic())
             except OSError as e:
-                self.loop._report("params save", e, None)
+                self.report_error("params save", e)
         if self.tlog is not None:
             self.tlog.flush()
+
+    def close_files(self) -> None:
+        """Save parameters and mission, close the log (each step even if one fails)."""
+        try:
+            self._save_mission()
+            if self.param_file is not None:
+                self.param_file.close()
+        finally:
+            if self.tlog is not None:
+                self.tlog.close()
+
+
+class Session(VehicleAssembly):
+    """`mavquad run`'s one vehicle served over its links by one loop (`loop_cls`: host/
+    lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
+
+    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
+                 home=None, params_path=None, seed: int = 0,
+                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop):
+        super().__init__(sysid=sysid, profile=profile, home=home, params_path=params_path,
+                         seed=seed, log_dir=log_dir, mission_path=mission_path)
+        self.links = links
+        self.console = Console(links, self.autopilot.commander)
+        self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
+                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
+                            log=log, watch=self.console.sent)
+        self.report_error = lambda what, e: self.loop._report(what, e, None)
+        self.speed = speed
+
+    def _housekeeping(self) -> None:
+        self.console.tick(self.vehicle.t_us)
+        self.save_files()
 
     def banner(self) -> list[str]:
         lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
@@ -197,15 +230,14 @@ class Session:
     def close(self) -> None:
         """Save parameters, close the log and the sockets (each step even if one fails)."""
         try:
-            self._save_mission()
-            if self.param_file is not None:
-                self.param_file.close()
+            self.close_files()
         finally:
-            try:
-                if self.tlog is not None:
-                    self.tlog.close()
-            finally:
-                self.loop.close()
+            self.loop.close()
+
+
+def _report_to_stderr(what: str, e: Exception) -> None:
+    print(f"mavquad: error in {what}: {type(e).__name__}: {e} (kept running)", file=sys.stderr,
+          flush=True)
 
 
 def planned_home(mission_path: str) -> tuple[float, float, float] | None:

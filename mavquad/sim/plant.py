@@ -88,6 +88,7 @@ _ground_contact = scalar_form(ground_contact)
 class Plant:
     def __init__(self, airframe: Airframe = TABLE_3_1, config: PlantConfig = PlantConfig(),
                  rng: np.random.Generator | None = None):
+        self.revision = 0              # bumped by set_truth and reset (a fleet re-reads them)
         self.set_truth(airframe, config)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._turb = [0.0, 0.0, 0.0]
@@ -104,6 +105,7 @@ class Plant:
         self.w_sq_max = airframe.max_w_sq
         self.w_max = math.sqrt(self.w_sq_max)
         self._last_cmd = None          # rotor speeds are recomputed at the next step
+        self.revision += 1
 
     def reset(self, state: tuple, on_ground: bool = False, rotor_w: tuple | None = None) -> None:
         """Place the vehicle. Rotors start at hover speed when airborne, stopped on the ground."""
@@ -116,6 +118,16 @@ class Plant:
             rotor_w = (w, w, w, w)
         self.rotor_w = tuple(rotor_w)
         self.inputs = rotor_inputs(*self.rotor_w, self.constants)
+        self._last_cmd = None
+        self.revision += 1
+
+    def assign(self, state: tuple, on_ground: bool, rotor_w: tuple) -> None:
+        """The state a fleet's batch stepped this vehicle to (mavquad.sim.fleet_physics):
+        not a reset (no revision bump, no checks); should this plant step alone next, it
+        recomputes its rotor inputs from `rotor_w`."""
+        self.state = state
+        self.on_ground = on_ground
+        self.rotor_w = rotor_w
         self._last_cmd = None
 
     def _wind(self, dt_s: float) -> tuple[float, float, float]:

@@ -72,6 +72,11 @@ class Vehicle:
     def advance(self) -> None:
         """Second half: the plant flies the command for one period; t moves on."""
         self.plant.step(self.motor_command, self.dt_s)
+        self.after_physics()
+
+    def after_physics(self) -> None:
+        """The end of a tick once the plant has stepped (here, or with a fleet's batch,
+        mavquad.sim.fleet_physics): the battery drains, t moves on."""
         if self.battery is not None and self.t_us >= self._battery_due_us:
             # drained at 100 Hz for the 10 ms ahead at this tick's rotor speeds (the
             # power follows the 400 Hz motor commands; over 10 ms the difference is far
