@@ -12,18 +12,20 @@ Packages:
                 plots
 - cli/          the `mavquad` command (click), one module per sub-command group
 - api/          the Python API for users' own tests: connect() (lockstep), Vehicle (a child
-                process), Truth; pytest_plugin.py is the pytest plugin built on it
+                process), Fleet and connect_fleet() (many vehicles), Truth;
+                pytest_plugin.py is the pytest plugin built on it
 
 sim/ imports firmware_sim and nothing else of mavquad; host/ and experiments/ build on sim/,
 io/ and transports/; cli/ on all of them.
 
-`mavquad.connect`, `mavquad.Vehicle`, `mavquad.Truth` (and the rest of mavquad.api) are
+`mavquad.connect`, `mavquad.Vehicle`, `mavquad.Fleet`, `mavquad.Truth` (and the rest of mavquad.api) are
 imported on first use (PEP 562), so `import mavquad` -- and `mavquad run`'s start-up --
 costs nothing more.
 """
 from __future__ import annotations
 
-_API = ("connect", "LockstepConnection", "LockstepTimeout", "Vehicle", "VehicleError", "Truth")
+_API = ("connect", "LockstepConnection", "LockstepTimeout", "Vehicle", "VehicleError", "Truth",
+        "Fleet", "FleetMember", "connect_fleet", "LockstepFleet")
 __all__ = list(_API)
 
 

@@ -17,7 +17,7 @@ from firmware_sim.types import MotorCommand
 from mavquad.api.lockstep_fleet import connect_fleet
 from mavquad.cli.run import run as run_command
 from mavquad.host.instances import FleetError, layout_fleet
-from mavquad.sim.fleet_physics import FleetPhysics
+from mavquad.sim.fleet_physics import BATCH_MIN_VEHICLES, FleetPhysics
 from mavquad.sim.plant import Plant, PlantConfig, hover_state
 
 mavlink = mavutil.mavlink
@@ -205,8 +205,8 @@ def test_a_fleet_is_deterministic_for_a_seed():
 
 
 def test_large_fleets_batch_their_physics():
-    with connect_fleet(20, profile="px4") as fleet:
-        assert fleet.physics_batched == 20
+    with connect_fleet(BATCH_MIN_VEHICLES, profile="px4") as fleet:
+        assert fleet.physics_batched == BATCH_MIN_VEHICLES
         fleet.advance(0.5)
         assert all(c.messages.get("HEARTBEAT") for c in fleet)
-        assert fleet.by_sysid(20) is fleet[19]
+        assert fleet.by_sysid(BATCH_MIN_VEHICLES) is fleet[-1]

@@ -45,6 +45,18 @@ USER_TESTS = textwrap.dedent('''
             c.close()
 
 
+    @pytest.mark.mavquad(count=2)
+    def test_fleet_each_vehicle_on_its_ports(mavquad_fleet):
+        assert len(mavquad_fleet) == 2
+        for k, v in enumerate(mavquad_fleet):
+            c = mavutil.mavlink_connection(v.connection_string("pymavlink"), source_system=255)
+            try:
+                hb = c.wait_heartbeat(timeout=20)
+                assert hb.get_srcSystem() == k + 1 and hb.autopilot == AUTOPILOT
+            finally:
+                c.close()
+
+
     @pytest.mark.mavquad(profile="px4")
     def test_marker_profile(mavquad_lockstep):
         assert mavquad_lockstep.wait_heartbeat(timeout=1).autopilot == mavutil.mavlink.MAV_AUTOPILOT_PX4
@@ -76,7 +88,7 @@ def run_user_project(tmp_path, *args, profile="ardupilot", speed="1.0", name="us
 
 def check_outcome(code, text):
     assert code == 1, text                                           # the two failures
-    assert re.search(r"1 failed, 3 passed, 1 error", text), text
+    assert re.search(r"1 failed, 4 passed, 1 error", text), text
     # the failing test's tlog: named in its report, kept, not empty
     kept = re.findall(r"mavquad tlog kept: (\S+\.tlog)", text)
     assert len(kept) == 1 and os.path.getsize(kept[0]) > 1000, text

@@ -43,7 +43,67 @@ class VehicleError(RuntimeError):
     """The vehicle could not start, or stopped; the message carries its stderr."""
 
 
-class Vehicle:
+class _Served:
+    """What a vehicle on loopback offers its clients: its ports, connection strings and
+    truth.  Subclasses give `_port_of(i)` (link i of tcp-client, udp-client, truth),
+    `alive` and `stderr`."""
+
+    _observer: "_Observer | None"
+    _lock: threading.Lock
+    _tlog_prefix = "mavquad: tlog "
+
+    def _port_of(self, i: int) -> int:
+        raise NotImplementedError
+
+    def port(self, transport: str = "tcp") -> int:
+        """The loopback port clients use: "tcp" (a TCP server) or "udp" (udpin)."""
+        if transport not in TRANSPORTS:
+            raise ValueError(f"transport {transport!r}: choose from {', '.join(TRANSPORTS)}")
+        return self._port_of(0 if transport == "tcp" else 1)
+
+    @property
+    def tlog_path(self) -> str | None:
+        """The .tlog the vehicle writes (log_dir given), from its banner."""
+        prefix = self._tlog_prefix
+        for line in self._running().stderr_lines:
+            if line.startswith(prefix):
+                return line[len(prefix):]
+        return None
+
+    def connection_string(self, client: str = "pymavlink", transport: str = "tcp") -> str:
+        """The address `client` connects with:
+
+        - "pymavlink" / "dronekit": `mavutil.mavlink_connection(s)`, `dronekit.connect(s)`;
+          tcp -> "tcp:127.0.0.1:P", udp -> "udpout:127.0.0.1:P" (over UDP the client must
+          send first, e.g. a HEARTBEAT, before the vehicle knows it)
+        - "mavsdk": `System().connect(system_address=s)`; "tcpout://127.0.0.1:P" or
+          "udpout://127.0.0.1:P"
+        - "mavproxy": `mavproxy.py --master s`; "tcp:127.0.0.1:P" or "udpout:127.0.0.1:P"
+        """
+        if client not in CLIENTS:
+            raise ValueError(f"client {client!r}: choose from {', '.join(CLIENTS)}")
+        port = self.port(transport)
+        if client == "mavsdk":
+            return f"{transport}out://127.0.0.1:{port}"
+        return f"tcp:127.0.0.1:{port}" if transport == "tcp" else f"udpout:127.0.0.1:{port}"
+
+    # --- truth, from the vehicle's own telemetry ------------------------------------------
+    @property
+    def truth(self) -> Truth:
+        """The latest state the vehicle reported (source "telemetry"): LOCAL_POSITION_NED,
+        ATTITUDE, GLOBAL_POSITION_INT and EXTENDED_SYS_STATE (on_ground) read on a side
+        link of its own, at the stream rates (by default 5, 10, 5 and 1 Hz of vehicle
+        time; `t_s` is LOCAL_POSITION_NED's time_boot_ms); float32 on the wire, else equal
+        to the plant's state (the sensors are ideal).  The first call waits (up to 5 s of
+        wall time) for all four."""
+        with self._lock:
+            if self._observer is None:
+                self._observer = _Observer(self._port_of(2))
+            obs = self._observer
+        return obs.truth(timeout_s=5.0, alive=self.alive, stderr=lambda: self.stderr)
+
+
+class Vehicle(_Served):
     """One `mavquad run` child on loopback; a context manager (`with Vehicle() as v:`).
 
     profile: "ardupilot" or "px4".  speed: the pace, times real time (every timeout of
@@ -177,51 +237,8 @@ class Vehicle:
     def pid(self) -> int:
         return self._running().proc.pid
 
-    def port(self, transport: str = "tcp") -> int:
-        """The loopback port clients use: "tcp" (a TCP server) or "udp" (udpin)."""
-        if transport not in TRANSPORTS:
-            raise ValueError(f"transport {transport!r}: choose from {', '.join(TRANSPORTS)}")
-        return self._running().port(0 if transport == "tcp" else 1)
-
-    @property
-    def tlog_path(self) -> str | None:
-        """The .tlog the vehicle writes (log_dir given), from its banner."""
-        for line in self._running().stderr_lines:
-            if line.startswith("mavquad: tlog "):
-                return line[len("mavquad: tlog "):]
-        return None
-
-    def connection_string(self, client: str = "pymavlink", transport: str = "tcp") -> str:
-        """The address `client` connects with:
-
-        - "pymavlink" / "dronekit": `mavutil.mavlink_connection(s)`, `dronekit.connect(s)`;
-          tcp -> "tcp:127.0.0.1:P", udp -> "udpout:127.0.0.1:P" (over UDP the client must
-          send first, e.g. a HEARTBEAT, before the vehicle knows it)
-        - "mavsdk": `System().connect(system_address=s)`; "tcpout://127.0.0.1:P" or
-          "udpout://127.0.0.1:P"
-        - "mavproxy": `mavproxy.py --master s`; "tcp:127.0.0.1:P" or "udpout:127.0.0.1:P"
-        """
-        if client not in CLIENTS:
-            raise ValueError(f"client {client!r}: choose from {', '.join(CLIENTS)}")
-        port = self.port(transport)
-        if client == "mavsdk":
-            return f"{transport}out://127.0.0.1:{port}"
-        return f"tcp:127.0.0.1:{port}" if transport == "tcp" else f"udpout:127.0.0.1:{port}"
-
-    # --- truth, from the vehicle's own telemetry ------------------------------------------
-    @property
-    def truth(self) -> Truth:
-        """The latest state the vehicle reported (source "telemetry"): LOCAL_POSITION_NED,
-        ATTITUDE, GLOBAL_POSITION_INT and EXTENDED_SYS_STATE (on_ground) read on a side
-        link of its own, at the stream rates (by default 5, 10, 5 and 1 Hz of vehicle
-        time; `t_s` is LOCAL_POSITION_NED's time_boot_ms); float32 on the wire, else equal
-        to the plant's state (the sensors are ideal).  The first call waits (up to 5 s of
-        wall time) for all four."""
-        with self._lock:
-            if self._observer is None:
-                self._observer = _Observer(self._running().port(2))
-            obs = self._observer
-        return obs.truth(timeout_s=5.0, alive=self.alive, stderr=lambda: self.stderr)
+    def _port_of(self, i: int) -> int:
+        return self._running().port(i)
 
 
 class _Observer:
@@ -289,3 +306,153 @@ def _reason(text: str) -> str:
 
 def _tail(text: str, lines: int = 12) -> str:
     return "\n".join(text.strip().splitlines()[-lines:])
+
+
+class FleetMember(_Served):
+    """One vehicle of a `Fleet`: its sysid, ports, connection strings, truth and tlog (the
+    same calls as a `Vehicle`'s); it lives and stops with its fleet."""
+
+    def __init__(self, fleet: "Fleet", sysid: int, instance: int) -> None:
+        self._fleet = fleet
+        self.sysid = sysid
+        self.instance = instance
+        self._observer = None
+        self._lock = threading.Lock()
+        self._tlog_prefix = f"mavquad: vehicle {sysid} tlog "
+
+    def _running(self):
+        return self._fleet._running()
+
+    def _port_of(self, i: int) -> int:
+        return self._running().port(i, sysid=self.sysid)
+
+    @property
+    def alive(self) -> bool:
+        return self._fleet.alive
+
+    @property
+    def stderr(self) -> str:
+        return self._fleet.stderr
+
+    def _close(self) -> None:
+        with self._lock:
+            if self._observer is not None:
+                self._observer.close()
+                self._observer = None
+
+
+class Fleet(Sequence):
+    """`mavquad run --count n` in one child process on free loopback ports: n vehicles
+    (sysids 1..n from instance 0, homes `spacing_m` apart due east of `home`), each with
+    its own ports (`fleet[i].connection_string(...)`, as a Vehicle's); a context manager.
+
+    Keywords as `Vehicle`'s (profile, speed, seed, home, log_dir: each vehicle's tlog in
+    log_dir/vehicleK/), plus spacing_m and layout ("line" or "grid").  The fleet's plants
+    step as one numpy batch once there are enough of them
+    (mavquad.sim.fleet_physics.BATCH_MIN_VEHICLES)."""
+
+    def __init__(self, count: int, profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
+                 home: Sequence[float] | None = None, *, spacing_m: float = 5.0,
+                 layout: str = "line", log_dir: str | os.PathLike | None = None,
+                 extra_args: Sequence[str] = (), start_timeout_s: float = 60.0,
+                 start: bool = True) -> None:
+        if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 250:
+            raise ValueError(f"count {count!r}: a fleet has 1 to 250 vehicles")
+        if layout not in ("line", "grid"):
+            raise ValueError(f"layout {layout!r}: line or grid")
+        if not (isinstance(spacing_m, (int, float)) and math.isfinite(spacing_m) and spacing_m >= 0):
+            raise ValueError(f"spacing_m {spacing_m!r}: a distance in metres, 0 or more")
+        self.count = count
+        self.profile = check_profile(profile)
+        self.speed = check_speed(speed)
+        self.seed = int(seed)
+        self.home = check_home(home)
+        self.spacing_m = float(spacing_m)
+        self.layout = layout
+        self.log_dir = os.fspath(log_dir) if log_dir is not None else None
+        self.extra_args = tuple(extra_args)
+        self.start_timeout_s = float(start_timeout_s)
+        self._proc = None
+        self._members = [FleetMember(self, k + 1, k) for k in range(count)]
+        if count == 1:                              # one vehicle prints the plain banner
+            self._members[0]._tlog_prefix = "mavquad: tlog "
+        if start:
+            self.start()
+
+    def _args(self) -> list[str]:
+        args = ["--count", str(self.count), "--instance", "0",
+                "--link", "tcpin:127.0.0.1:0", "--link", "udpin:127.0.0.1:0",
+                "--link", "tcpin:127.0.0.1:0", "--profile", self.profile,
+                "--speed", repr(self.speed), "--seed", str(self.seed),
+                "--spacing", repr(self.spacing_m), "--layout", self.layout]
+        if self.home is not None:
+            args += ["--home", ",".join(repr(v) for v in self.home)]
+        if self.log_dir is not None:
+            args += ["--log", self.log_dir]
+        return args + list(self.extra_args)
+
+    def start(self) -> "Fleet":
+        """Start the child and wait for its banner; VehicleError if it fails."""
+        from mavquad.host.run_process import RunProcess
+        if self._proc is not None:
+            raise VehicleError("this Fleet was started already")
+        self._proc = RunProcess(*self._args(), banner_timeout_s=self.start_timeout_s)
+        reported = self._proc.vehicle_links if self.count > 1 else {1: self._proc.links}
+        if not self._proc.alive() or any(len(reported.get(m.sysid, [])) < 3 for m in self._members):
+            err = self._proc.stderr
+            code = self._proc.stop()
+            raise VehicleError(f"mavquad run --count {self.count} did not start (exit {code}): "
+                               f"{_reason(err)}")
+        if self.count == 1:                         # one vehicle prints the plain banner
+            self._proc.vehicle_links[1] = list(self._proc.links)
+        return self
+
+    def stop(self) -> int | None:
+        """Stop the child (SIGINT: every vehicle saves and closes its files); its exit
+        status, None if never started.  Idempotent."""
+        for m in self._members:
+            m._close()
+        if self._proc is None:
+            return None
+        return self._proc.stop(timeout_s=30.0)
+
+    def _running(self):
+        if self._proc is None:
+            raise VehicleError("the fleet is not started")
+        return self._proc
+
+    def __enter__(self) -> "Fleet":
+        if self._proc is None:
+            self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def __getitem__(self, i):
+        return self._members[i]
+
+    def __len__(self) -> int:
+        return len(self._members)
+
+    def by_sysid(self, sysid: int) -> FleetMember:
+        for m in self._members:
+            if m.sysid == sysid:
+                return m
+        raise KeyError(f"no vehicle with sysid {sysid} in this fleet")
+
+    @property
+    def alive(self) -> bool:
+        return self._proc is not None and self._proc.alive()
+
+    @property
+    def stderr(self) -> str:
+        return "" if self._proc is None else self._proc.stderr
+
+    @property
+    def pid(self) -> int:
+        return self._running().proc.pid
+
+    @property
+    def tlog_paths(self) -> list[str | None]:
+        return [m.tlog_path for m in self._members]

@@ -7,10 +7,14 @@ Fixtures (function scope, one vehicle per test):
   "mavsdk", "mavproxy", "dronekit").
 - `mavquad_lockstep`: a `mavquad.connect()` lockstep connection -- pymavlink's mavfile on
   an in-process vehicle on vehicle time (deterministic, faster than real time).
+- `mavquad_fleet`: a `mavquad.Fleet` -- `mavquad run --count N` in a child process, N
+  vehicles (sysids 1..N) each on its own free ports: `mavquad_fleet[i].connection_string()`.
+  N is the marker's `count` (default 3).
 
 Options: `--mavquad-profile ardupilot|px4` (default ardupilot), `--mavquad-speed X` (the
 process vehicle's pace, default 1), `--mavquad-seed N`.  One test can ask for its own
-with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=)`.
+with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=)`
+(the fleet: `count=`, `spacing_m=` instead of `params=`).
 
 Each vehicle writes a .tlog into the test's own temporary directory (pytest's
 tmp_path_factory: unique per test and per xdist worker; ports come from the vehicle's
@@ -28,12 +32,14 @@ from typing import Any, Iterator
 import pytest
 
 PROFILES = ("ardupilot", "px4")        # as mavquad.api.options; kept here to stay light
+DEFAULT_FLEET_SIZE = 3
 _TLOGS = pytest.StashKey[list]()
 _FAILED = pytest.StashKey[bool]()
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    group = parser.getgroup("mavquad", "mavquad vehicles (mavquad_vehicle, mavquad_lockstep)")
+    group = parser.getgroup("mavquad", "mavquad vehicles (mavquad_vehicle, mavquad_lockstep, "
+                                       "mavquad_fleet)")
     group.addoption("--mavquad-profile", default="ardupilot", choices=PROFILES,
                     help="autopilot profile of the mavquad fixtures' vehicles [ardupilot]")
     group.addoption("--mavquad-speed", type=float, default=1.0, metavar="X",
@@ -44,26 +50,30 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
-        "markers", "mavquad(profile=, speed=, seed=, home=, params=): the vehicle of this "
-                   "test's mavquad_vehicle / mavquad_lockstep fixture")
+        "markers", "mavquad(profile=, speed=, seed=, home=, params=, count=, spacing_m=): the "
+                   "vehicle(s) of this test's mavquad_vehicle / mavquad_lockstep / mavquad_fleet")
     speed = config.getoption("mavquad_speed", 1.0)
     if speed is not None and not 0.01 <= speed <= 1000.0:
         raise pytest.UsageError(f"--mavquad-speed {speed:g}: out of range 0.01 .. 1000")
 
 
-def _settings(request: pytest.FixtureRequest, lockstep: bool) -> dict[str, Any]:
+def _settings(request: pytest.FixtureRequest, lockstep: bool, fleet: bool = False) -> dict[str, Any]:
     cfg = request.config
     s: dict[str, Any] = {"profile": cfg.getoption("mavquad_profile"),
                          "seed": cfg.getoption("mavquad_seed")}
     if not lockstep:
         s["speed"] = cfg.getoption("mavquad_speed")
+    if fleet:
+        s["count"] = DEFAULT_FLEET_SIZE
     marker = request.node.get_closest_marker("mavquad")
     if marker is not None:
         if marker.args:
             pytest.fail("mavquad marker: keywords only, e.g. @pytest.mark.mavquad(profile='px4')",
                         pytrace=False)
-        allowed = {"profile", "seed", "home", "params"} | (set() if lockstep else {"speed"})
-        unknown = set(marker.kwargs) - allowed - ({"speed"} if lockstep else set())
+        allowed = {"profile", "seed", "home"} | (set() if lockstep else {"speed"}) | (
+            {"count", "spacing_m"} if fleet else {"params"})
+        ignored = ({"speed"} if lockstep else set()) | ({"params"} if fleet else {"count", "spacing_m"})
+        unknown = set(marker.kwargs) - allowed - ignored
         if unknown:
             pytest.fail(f"mavquad marker: unknown keyword(s) {', '.join(sorted(unknown))} "
                         f"(use {', '.join(sorted(allowed))})", pytrace=False)
@@ -90,21 +100,23 @@ def _keep_or_drop(request: pytest.FixtureRequest, tlog: str | None) -> None:
         pass
 
 
-def _served(request: pytest.FixtureRequest, name: str, make, *, lockstep: bool, close):
-    """The body of both fixtures: make it with the test's settings (a bad one fails the test
-    with one line), register its tlog, close it after the test, keep the tlog on failure."""
+def _served(request: pytest.FixtureRequest, name: str, make, *, lockstep: bool, close,
+            fleet: bool = False):
+    """The body of the fixtures: make it with the test's settings (a bad one fails the test
+    with one line), register its tlogs, close it after the test, keep the tlogs on failure."""
     try:
         thing = make(log_dir=_log_dir(request, name.replace("_", "-")),
-                     **_settings(request, lockstep=lockstep))
+                     **_settings(request, lockstep=lockstep, fleet=fleet))
     except ValueError as e:
         pytest.fail(f"{name}: {e}", pytrace=False)
-    tlog = thing.tlog_path
-    request.node.stash.setdefault(_TLOGS, []).append(tlog)
+    tlogs = list(thing.tlog_paths) if fleet else [thing.tlog_path]
+    request.node.stash.setdefault(_TLOGS, []).extend(tlogs)
     try:
         yield thing
     finally:
         close(thing)
-        _keep_or_drop(request, tlog)
+        for tlog in tlogs:
+            _keep_or_drop(request, tlog)
 
 
 @pytest.fixture
@@ -122,6 +134,16 @@ def mavquad_lockstep(request: pytest.FixtureRequest) -> Iterator[Any]:
     from mavquad.api.lockstep import connect
     yield from _served(request, "mavquad_lockstep", connect, lockstep=True,
                        close=lambda c: c.close())
+
+
+@pytest.fixture
+def mavquad_fleet(request: pytest.FixtureRequest) -> Iterator[Any]:
+    """A `mavquad.Fleet` (`mavquad run --count N` in a child on free loopback ports; N from
+    the marker's `count`, default 3), stopped after the test; each vehicle's .tlog kept and
+    named in the report if the test fails."""
+    from mavquad.api.process import Fleet
+    yield from _served(request, "mavquad_fleet", Fleet, lockstep=False, close=Fleet.stop,
+                       fleet=True)
 
 
 @pytest.hookimpl(wrapper=True)

@@ -18,6 +18,7 @@ import threading
 import time
 
 _LINK_RE = re.compile(r"^mavquad: link (\S+)")
+_FLEET_LINK_RE = re.compile(r"^mavquad: vehicle (\d+) link (\S+)")   # --count N: per sysid
 
 
 def free_udp_port() -> int:
@@ -45,6 +46,7 @@ class RunProcess:
             run_command(*args), stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
             stderr=subprocess.PIPE, text=True, env={**os.environ, **(env or {})}, cwd=cwd)
         self.links: list[str] = []
+        self.vehicle_links: dict[int, list[str]] = {}      # a fleet's, by sysid
         self.stderr_lines: list[str] = []
         self._banner_done = threading.Event()
         self._reader = threading.Thread(target=self._read_stderr, daemon=True)
@@ -56,15 +58,19 @@ class RunProcess:
             line = line.rstrip("\n")
             self.stderr_lines.append(line)
             m = _LINK_RE.match(line)
+            f = _FLEET_LINK_RE.match(line)
             if m:
                 self.links.append(m.group(1))
+            elif f:
+                self.vehicle_links.setdefault(int(f.group(1)), []).append(f.group(2))
             elif line.startswith("mavquad: serving"):
                 self._banner_done.set()
         self._banner_done.set()
 
-    def port(self, i: int) -> int:
-        """The port of the i-th link the command reported."""
-        return int(self.links[i].rsplit(":", 1)[1])
+    def port(self, i: int, sysid: int | None = None) -> int:
+        """The port of the i-th link the command reported (of vehicle `sysid` in a fleet)."""
+        links = self.links if sysid is None else self.vehicle_links[sysid]
+        return int(links[i].rsplit(":", 1)[1])
 
     @property
     def stderr(self) -> str:

@@ -149,6 +149,8 @@ class BatchPlant:
         if self.on_ground.any():
             grounded = self.on_ground & stays_put(u[0], self.weight_n)   # resting: stays put
             self.on_ground = grounded
+            if grounded.all():     # every vehicle rests (a landed fleet): nothing moves
+                return
         new = rk4_stacked(self.deriv, s, self.dt_s, u, self.c, self.wind, np)
         if (new[2] <= 0.0).any():      # else ground_contact changes nothing
             rows, touch = ground_contact(new, NUMPY)

@@ -23,7 +23,7 @@ from mavquad.sim.batch import BatchPlant
 
 # a group smaller than this steps vehicle by vehicle (the batch's fixed cost is about 25
 # scalar steps: tools/bench_fleet.py --physics prints the crossover on the machine at hand)
-BATCH_MIN_VEHICLES = 16
+BATCH_MIN_VEHICLES = 24
 
 
 class _Group:
