@@ -207,6 +207,6 @@ def test_a_fleet_is_deterministic_for_a_seed():
 def test_large_fleets_batch_their_physics():
     with connect_fleet(BATCH_MIN_VEHICLES, profile="px4") as fleet:
         assert fleet.physics_batched == BATCH_MIN_VEHICLES
-        fleet.advance(0.5)
+        fleet.advance(1.5)                  # the stream phases are spread over 1 s
         assert all(c.messages.get("HEARTBEAT") for c in fleet)
         assert fleet.by_sysid(BATCH_MIN_VEHICLES) is fleet[-1]

@@ -108,6 +108,10 @@ class StreamScheduler:
         self._interval_us: dict[int, int] = {}
         self._next_us: dict[int, int] = {}
         self._started = False
+        # the streams' first sends are delayed this much: a fleet in one process spreads its
+        # vehicles' phases (as separately started autopilots have), so their 1 Hz messages do
+        # not all fall on one tick (mavquad.host.fleet)
+        self.phase_us = 0
         for s in STREAMS:
             self._interval_us[s.msg_id] = self._default_us(s)
         params.subscribe(self._on_param)
@@ -179,7 +183,8 @@ class StreamScheduler:
             # stagger the first sends by a millisecond each so they do not all share a tick
             self._started = True
             for i, s in enumerate(STREAMS):
-                self._next_us[s.msg_id] = now_us + i * 1000 if self._interval_us[s.msg_id] else -1
+                self._next_us[s.msg_id] = (now_us + self.phase_us + i * 1000
+                                           if self._interval_us[s.msg_id] else -1)
         out = []
         wake = None
         for s in STREAMS:

@@ -26,6 +26,8 @@ from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.host.session import VehicleAssembly
 from mavquad.sim.fleet_physics import BATCH_MIN_VEHICLES, FleetPhysics
 
+STREAM_PHASE_SPREAD_US = 1_000_000
+
 
 class FleetStepper:
     """The fleet as the loop's Stepper: `step()` advances every vehicle one physics tick."""
@@ -134,8 +136,11 @@ class FleetSession:
         self.loop = loop_cls(self.stepper, self.endpoint, self.links, tick_us=self.stepper.period_us,
                              speed=speed, tlog=None, housekeeping=self._housekeeping, log=log,
                              watch=self._sent)
-        for v in self.vehicles:
+        for k, v in enumerate(self.vehicles):
             v.report_error = lambda what, e: self.loop._report(what, e, None)
+            # spread the vehicles' stream phases over a second (in whole ms): in phase, a
+            # fleet of 100 built all its 2 Hz messages in one 37 ms burst every 0.5 s
+            v.endpoint.streams.phase_us = (k * STREAM_PHASE_SPREAD_US // len(self.vehicles)) // 1000 * 1000
 
     def _sent(self, out, t_us: int) -> None:
         """What the loop sent: each vehicle's console and .tlog (one packing per message)."""
