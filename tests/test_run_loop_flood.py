@@ -101,7 +101,7 @@ class FloodedEndpoint:
             return [(mavlink.MAVLink_heartbeat_message(2, 3, 81, 0, 3, 3), None)]
         return []
 
-    def count_comm_error(self, n=1):
+    def count_comm_error(self, n=1, peer=None):
         pass
 
     def peer_gone(self, peer):

@@ -59,8 +59,8 @@ class Endpoint(Protocol):
     def poll(self, now_us: int) -> list:
         """[(message, peer or None = every peer of every link)] to send now."""
 
-    def count_comm_error(self, n: int = 1) -> None:
-        """A link dropped `n` packets (bad CRC, garbage)."""
+    def count_comm_error(self, n: int = 1, peer=None) -> None:
+        """A link dropped `n` packets (bad CRC, garbage) from `peer`."""
 
     def peer_gone(self, peer) -> None:
         """A link dropped a client (e.g. its TCP connection closed)."""
@@ -181,7 +181,8 @@ class RunLoop:
                 for rec in link.read(fd):
                     if rec.errors:
                         self.stats.comm_errors += rec.errors
-                        self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors)
+                        self._call("count_comm_error", self.endpoint.count_comm_error, rec.errors,
+                                   (link.link_id, rec.key))
                     if rec.msgs:
                         peer = (link.link_id, rec.key)
                         self._pending.extend((link, peer, m) for m in rec.msgs)
@@ -226,7 +227,9 @@ class RunLoop:
             if new > 0:
                 self._kernel_drops_seen[i] = total
                 self.stats.kernel_drops += new
-                self._call("count_comm_error", self.endpoint.count_comm_error, new)
+                # the link's, no peer's: (link_id, None), as a fleet routes by link
+                self._call("count_comm_error", self.endpoint.count_comm_error, new,
+                           (link.link_id, None))
 
     def _collect_gone(self) -> None:
         for link in self.links:
