@@ -120,6 +120,7 @@ class Bystander:
         self.heartbeats: list[float] = []
         self.texts = 0
         self.sys_status = None
+        self.drop_rate_max = 0               # the highest drop_rate_comm seen [c%]
 
     def listen(self, seconds: float) -> None:
         c = self.c
@@ -142,6 +143,7 @@ class Bystander:
                 self.texts += 1
             elif kind == "SYS_STATUS":
                 self.sys_status = m
+                self.drop_rate_max = max(self.drop_rate_max, m.drop_rate_comm)
 
     def speed(self, t0: float, t1: float) -> tuple[float, float]:
         """Vehicle speed over [t0, t1]: mean, and the worst 2 s window."""
@@ -198,8 +200,8 @@ def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
     print(f"  worst HEARTBEAT gap at the bystander: {by.worst_gap(t0, t1):.2f} s; "
           f"STATUSTEXTs it received during the flood: {by.texts - texts0}")
     if by.sys_status is not None:
-        print(f"  last SYS_STATUS: errors_comm {by.sys_status.errors_comm}, "
-              f"drop_rate_comm {by.sys_status.drop_rate_comm / 100:.1f} %")
+        print(f"  SYS_STATUS: errors_comm {by.sys_status.errors_comm} (last; modulo 65536), "
+              f"drop_rate_comm up to {by.drop_rate_max / 100:.1f} % during the flood")
     print(f"  vehicle loop: msgs_in {stats.get('msgs_in')}, comm_errors {stats.get('comm_errors')}, "
           f"kernel_drops {stats.get('kernel_drops')}, input {stats.get('input_s')} s of "
           f"{stats.get('wall_s')} s, budget_waits {stats.get('budget_waits')}, "

@@ -61,7 +61,11 @@ def main() -> None:
         atheris = None
 
     if atheris is not None and not args.no_instrument:
+        # everything the target runs is imported here, so all of it is instrumented
         with atheris.instrument_imports(include=["firmware_sim", "mavquad", "pymavlink"]):
+            import mavquad.host.lockstep  # noqa: F401
+            import mavquad.host.session  # noqa: F401
+            import mavquad.transports.memory  # noqa: F401
             from support.fuzz_target import _CLASSES, FuzzVehicle
     else:
         from support.fuzz_target import _CLASSES, FuzzVehicle

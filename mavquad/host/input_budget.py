@@ -5,9 +5,11 @@ Each physics tick earns INPUT_SHARE of the tick's wall period (at --speed 1 and 
 physics: 0.5 ms per 1 ms tick); what is not used is saved up to INPUT_BURST_TICKS ticks'
 worth (a burst -- a mission upload, ten clients connecting -- is handled at once), and what
 a wake overspends (a datagram holding many messages) is paid back by the next ticks before
-any socket is read again.  So however fast input arrives, it takes at most INPUT_SHARE of
-the loop's time on average and the vehicle at least the rest: at 1x a tick costs about
-20 us, and the vehicle keeps time.  The tokens are counted lazily (from the tick count at
+any socket is read again.  One wake takes at most MAX_RECORDS_PER_WAKE reads and
+MAX_WAKE_NS of wall time, so the ticks that follow it are little late.  However fast input
+arrives, it takes at most INPUT_SHARE of the loop's time on average (ticks, paced at real
+time, earn the budget) and the vehicle at least the rest: at 1x a tick costs about 20 us,
+and the vehicle keeps time.  The tokens are counted lazily (from the tick count at
 each wake), so the tick path costs nothing extra.
 """
 from __future__ import annotations
@@ -16,6 +18,9 @@ INPUT_SHARE = 0.5            # of each tick's wall period input may use while in
 INPUT_BURST_TICKS = 20       # unused budget kept at most this many ticks' worth
 MIN_BURST_NS = 2_000_000     # ... and at least 2 ms (at high --speed a tick is microseconds)
 MAX_RECORDS_PER_WAKE = 64    # reads (datagrams, stream chunks) handled per wake at most
+MAX_WAKE_NS = 1_000_000      # ... and at most 1 ms of wall time, whatever is saved up: the
+                             # ticks after a wake are at most about this late (measured under
+                             # a flood without it: p99 lateness 10-20 ms at 1x)
 
 
 class InputBudget:
@@ -27,6 +32,11 @@ class InputBudget:
         self.cap_ns = max(self.earn_ns * burst_ticks, float(min_burst_ns))
         self.tokens_ns = self.cap_ns
         self._ticks = 0
+
+    def wake_ns(self, ticks: int) -> float:
+        """What one wake may spend now [ns] (<= 0: nothing, wait for the next tick)."""
+        left = self.available_ns(ticks)
+        return left if left < MAX_WAKE_NS else MAX_WAKE_NS
 
     def available_ns(self, ticks: int) -> float:
         """The budget left [ns] once `ticks` ticks in all have run (<= 0: spent)."""

@@ -14,7 +14,8 @@ through, so the vehicle never sprints to catch up with a stall.
 
 Input has a budget (input_budget.py): each physics tick earns INPUT_SHARE of its wall
 period for reading and handling messages, at most INPUT_BURST_TICKS ticks' worth saved up;
-a wake handles at most MAX_RECORDS_PER_WAKE reads and stops when the budget is spent.  What
+a wake handles at most MAX_RECORDS_PER_WAKE reads and MAX_WAKE_NS of wall time, and
+stops when the budget is spent.  What
 a read decoded but the budget did not reach waits in a queue (handled first at the next
 wake, before any socket is read); what was not read stays in the kernel's socket buffer,
 and what the kernel drops when that is full is counted (UDP on Linux: SO_RXQ_OVFL) in
@@ -359,7 +360,7 @@ class RunLoop:
             early_ns = deadline_ns - now_ns
             if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
                 timeout_s = early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0
-                left_ns = budget.available_ns(ticks)
+                left_ns = budget.wake_ns(ticks)
                 ready = ()
                 try:
                     if left_ns <= 0:
