@@ -67,6 +67,7 @@ def test_every_extreme_is_settable_or_refused_and_restarts(profile, tmp_path):
             said = [m.text for m in of_type(out, "STATUSTEXT")]
             if not (of_type(out, "PARAM_ERROR") and any(d.name in t for t in said)):
                 problems.append(f"{d.name} {value:g}: refused without a reason ({said})")
+            s.run(0.2)           # a client's pace: refusal texts are held back past 5/s
         s.session.params.set(d.name, d.default)        # the next one starts from the defaults
         folder = tmp_path / str(n)
         folder.mkdir()

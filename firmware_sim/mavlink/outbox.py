@@ -9,7 +9,9 @@ a while (`quiet_us`), counted in vehicle time.
 A text that answers one peer's message (a refused command, parameter or upload: `refusal`)
 still goes to every peer -- ArduPilot's GCS_SEND_TEXT queues it for every active channel
 (GCS.cpp GCS::send_textv, a bounded queue that overwrites its oldest entry), PX4's
-mavlink_log_* publishes it to every MAVLink instance -- but held back: the same text for the
+mavlink_log_* publishes it to every MAVLink instance -- but held back (ArduPilot's queue holds
+30 texts, GCS.h _status_capacity, and drains at the links' pace; mavquad's UDP links have no
+pace, so it counts a rate): the same text for the
 same peer at most once per REFUSAL_QUIET_US, and all such texts together at most
 REFUSAL_TEXTS_PER_S (a burst of REFUSAL_BURST), in vehicle time.  A flood of refused
 commands is then a few texts a second for a bystander, not one per command; the COMMAND_ACK
@@ -24,7 +26,8 @@ from pymavlink.dialects.v20 import all as mavlink
 STATUSTEXT_LEN = 50
 REFUSAL_QUIET_US = 1_000_000     # the same refusal text for the same peer: once a second
 REFUSAL_TEXTS_PER_S = 5.0        # all refusal texts together, on average ...
-REFUSAL_BURST = 10               # ... and at most this many at once
+REFUSAL_BURST = 30               # ... and at most this many at once (ArduPilot's statustext
+                                 # queue holds 30: GCS.h _status_capacity)
 _REFUSALS_KEPT = 256             # (peer, text) pairs remembered (oldest forgotten first)
 
 SEVERITY_CRITICAL = mavlink.MAV_SEVERITY_CRITICAL
