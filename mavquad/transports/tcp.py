@@ -22,7 +22,7 @@ from mavquad.transports.stream import StreamWriter
 from mavquad.transports.udp import _bind_error, _resolve
 from mavquad.transports.url import LinkSpec
 
-_RECV_BYTES = 16384
+_RECV_BYTES = 4096          # a read at most ~1 ms of parsing (about 90 COMMAND_LONGs)
 
 
 class _Client:
