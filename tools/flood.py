@@ -118,6 +118,7 @@ class Bystander:
             raise RuntimeError("no heartbeat from the vehicle")
         self.stamps: list[tuple[float, float]] = []     # (wall s, vehicle s) per ATTITUDE
         self.heartbeats: list[float] = []
+        self.heartbeats_vehicle: list[float] = []
         self.texts = 0
         self.sys_status = None
         self.drop_rate_max = 0               # the highest drop_rate_comm seen [c%]
@@ -139,6 +140,8 @@ class Bystander:
                 self.stamps.append((t, m.time_boot_ms / 1000.0))
             elif kind == "HEARTBEAT" and m.get_srcComponent() == 1:
                 self.heartbeats.append(t)
+                # the vehicle time it went out at: the last ATTITUDE's (10 Hz) time_boot_ms
+                self.heartbeats_vehicle.append(self.stamps[-1][1] if self.stamps else 0.0)
             elif kind == "STATUSTEXT":
                 self.texts += 1
             elif kind == "SYS_STATUS":
@@ -165,6 +168,11 @@ class Bystander:
         hb = [t0] + [t for t in self.heartbeats if t0 <= t <= t1] + [t1]
         return max(b - a for a, b in zip(hb, hb[1:]))
 
+    def worst_gap_vehicle(self, t0: float, t1: float) -> float:
+        """The same gap in vehicle time (to tell a late vehicle from a late delivery)."""
+        hb = [v for t, v in zip(self.heartbeats, self.heartbeats_vehicle) if t0 <= t <= t1]
+        return max((b - a for a, b in zip(hb, hb[1:])), default=float("nan"))
+
 
 def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
     link = "tcpin:127.0.0.1:0" if transport == "tcpin" else "udpin:127.0.0.1:0"
@@ -182,8 +190,10 @@ def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
         t0 = time.monotonic()
         proc.start()
         by.listen(seconds)
-        proc.join(10)
-        t1 = time.monotonic()
+        t1 = time.monotonic()                    # the figures are over [t0, t1]
+        while proc.is_alive() and time.monotonic() < t1 + 10:
+            by.listen(0.2)                       # a TCP flooder may still be blocked in send
+        proc.join(1)
         by.listen(1.0)
     finally:
         rp.stop()
@@ -197,7 +207,8 @@ def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
           f"{sent:,} frames sent ({sent / (t1 - t0):,.0f}/s from one process)")
     print(f"  vehicle speed (vehicle s per wall s / --speed): mean {mean / speed:.3f}, "
           f"worst 2 s {worst / speed:.3f}")
-    print(f"  worst HEARTBEAT gap at the bystander: {by.worst_gap(t0, t1):.2f} s; "
+    print(f"  worst HEARTBEAT gap at the bystander: {by.worst_gap(t0, t1):.2f} s wall "
+          f"({by.worst_gap_vehicle(t0, t1):.2f} s of vehicle time); "
           f"STATUSTEXTs it received during the flood: {by.texts - texts0}")
     if by.sys_status is not None:
         print(f"  SYS_STATUS: errors_comm {by.sys_status.errors_comm} (last; modulo 65536), "
