@@ -38,7 +38,7 @@ class Autopilot:
                  save_params: Callable[[], str | None] | None = None,
                  load_params: Callable[[], str | None] | None = None,
                  setup_signing: Callable[[bytes, int], None] | None = None,
-                 log_files: FileSource | None = None):
+                 log_files: FileSource | None = None, failures=None):
         """params: the one parameter store (the commander adds its tables if missing).
         home: the boot position, the origin of the local NED frame [deg, deg, m AMSL].
         profile: "ardupilot" or "px4" (mode encodings, parameter names; px4's GUIDED is
@@ -46,7 +46,9 @@ class Autopilot:
         on_reboot(): a reboot command was accepted: the host resets its physics.
         save_params() / load_params(): PREFLIGHT_STORAGE (None, or why it failed).
         setup_signing(key, initial_timestamp): a SETUP_SIGNING for us reached handle().
-        log_files: a directory the host lends read-only to MAVLink FTP (its .tlogs)."""
+        log_files: a directory the host lends read-only to MAVLink FTP (its .tlogs).
+        failures: the host's failure injector for MAV_CMD_INJECT_FAILURE (px4 profile,
+        behind SYS_FAILURE_EN): `inject(unit, type, instance)` -> (MAV_RESULT, reason)."""
         self._params = params
         self._home = (float(home[0]), float(home[1]), float(home[2]))
         self._profile = profile
@@ -58,7 +60,8 @@ class Autopilot:
                                     initial_mode="BRAKE" if profile == "px4" else "STABILIZE")
         self._endpoint = MavlinkEndpoint(self._commander, params, sysid=sysid, profile=profile,
                                          save_params=save_params, load_params=load_params,
-                                         setup_signing=setup_signing, log_files=log_files)
+                                         setup_signing=setup_signing, log_files=log_files,
+                                         failures=failures)
 
     # --- the hardware side: one physics tick ----------------------------------------------
     def update(self, sample: SensorSample, t_us: int) -> MotorCommand:

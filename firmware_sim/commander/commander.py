@@ -22,6 +22,7 @@ from pymavlink.dialects.v20 import all as mavlink
 from firmware_sim.commander.api import MODES, VehicleStatus
 from firmware_sim.commander.arbiter import PILOT, ModeArbiter
 from firmware_sim.commander.arming import Reason, prearm_reason
+from firmware_sim.commander.crash_check import CRASH_PARAMS, CrashCheck
 from firmware_sim.commander.failsafes import FAILSAFE_PARAMS, Failsafes
 from firmware_sim.commander.fence_monitor import FenceMonitor
 from firmware_sim.commander.home import Home
@@ -59,8 +60,8 @@ COMMANDER_TABLES = COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PAR
 
 
 def commander_tables(profile: str) -> list:
-    """COMMANDER_TABLES and the parameters of the profile's modes (modes/registry.py)."""
-    return COMMANDER_TABLES + mode_params(profile)
+    """COMMANDER_TABLES, the profile's crash check and its modes' parameters (modes/registry.py)."""
+    return COMMANDER_TABLES + CRASH_PARAMS[profile] + mode_params(profile)
 
 
 class Commander:
@@ -98,6 +99,8 @@ class Commander:
         self._auto = self.modes["AUTO"]
         self.failsafes = Failsafes(self.ctx, self.arbiter, self._guided, self._disarm)
         self.fence_monitor = FenceMonitor(self.ctx, self.arbiter)
+        self.crash_check = CrashCheck(self.profile, params, self.message,
+                                      lambda: self._disarm(self._arm_texts["disarmed"]))
         self._home = Home(self.ctx)
         self._wire_context()
         self._configure_land_detector()
@@ -145,6 +148,7 @@ class Commander:
         self.accel = AccelEstimate()
         self.battery = BatteryEstimate()
         self.failsafes.reset()
+        self.crash_check.reset()
         self._guided.reset()
         self.land_detector.reset(landed=True)
         self._auto.reset(ctx)
@@ -222,16 +226,39 @@ class Commander:
         self.battery.track(sample, dt)
         fw_att = ctx.cascade.attitude_setpoint
         demand = fw_att.thrust_n if (ctx.armed and fw_att is not None) else 0.0
-        self.land_detector.update(t_us, sample.on_ground, est.vz_m_s, demand, ctx.hover_n())
+        if self.crash_check.motors_locked:
+            demand = 0.0                           # the outputs are off
+        self.land_detector.update(t_us, sample.on_ground, est.vz_m_s, demand, ctx.hover_n(),
+                                  math.cos(est.phi_rad) * math.cos(est.theta_rad))
         if ctx.flight.flying and not self.land_detector.landed:
             ctx.flight.left_ground = True
         if not ctx.armed:
+            return None
+        self.crash_check.update(t_us, est, self.land_detector.landed, self.mode, fw_att,
+                                self.accel.acc)
+        if not ctx.armed:                          # the crash check disarmed
+            return None
+        if self.crash_check.motors_locked:         # px4 lockdown: armed, motors stopped
+            self._locked_disarm(t_us)
             return None
         self.failsafes.check()
         self.fence_monitor.update(est)
         if self._auto_disarm():
             return None
         return self.arbiter.active.run(ctx, dt)
+
+    def _locked_disarm(self, t_us: int) -> None:
+        """Motors stopped by the failure detector: once the land detector sees the vehicle
+        down, it disarms after COM_DISARM_LAND (LAND_DISARM_S) as after any landing."""
+        f = self.ctx.flight
+        if not self.land_detector.landed:
+            f.landed_since_us = None
+            return
+        if f.landed_since_us is None:
+            f.landed_since_us = t_us
+            f.flying = False
+        if t_us - f.landed_since_us >= self.params["LAND_DISARM_S"] * 1e6:
+            self._disarm(self._arm_texts["landed"])
 
     def _auto_disarm(self) -> bool:
         p, ctx = self.params, self.ctx
@@ -277,6 +304,7 @@ class Commander:
             if reason:
                 return reason
         ctx.armed = True
+        self.crash_check.reset()
         self._arm_us = ctx.t_us
         self._idle_since_us = None
         ctx.speed_h = ctx.speed_v = None

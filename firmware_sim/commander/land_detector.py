@@ -1,6 +1,7 @@
 """The land detector: is the vehicle on the ground?
 
-Landed when the contact flag is set (the hardware's ground-contact switch), or when the
+Landed when the contact flag is set (the hardware's ground-contact switch) with the vehicle
+within LANDED_MAX_TILT of level or its thrust demand low, or when the
 thrust demand has been low (below a fraction of hover thrust) and the vertical speed near
 zero for a while (a vehicle resting on something the contact switch does not see, or a
 vehicle whose motors cannot push it into the ground any further).  In the air otherwise:
@@ -14,6 +15,11 @@ emulator with an ideal contact flag does not need.  Vehicle time in microseconds
 from __future__ import annotations
 
 import math
+
+# a vehicle on the ground tilted more than this (on its side after a crash) is landed only
+# once its motors are low: ArduCopter's land_complete needs the throttle at its lower limit,
+# so a crashed vehicle fighting to right itself is not "landed" (crash_check.py sees it)
+LANDED_MAX_TILT_COS = math.cos(math.radians(30.0))
 
 
 class LandDetector:
@@ -35,10 +41,11 @@ class LandDetector:
         self._low_since_us = None
 
     def update(self, t_us: int, on_ground: bool, vz_m_s: float, thrust_demand_n: float,
-               hover_thrust_n: float) -> bool:
+               hover_thrust_n: float, cos_tilt: float = 1.0) -> bool:
         """One step; returns (and keeps in .landed) the landed state.
 
-        thrust_demand_n: the collective thrust the controller asks for (0 when disarmed)."""
+        thrust_demand_n: the collective thrust the controller asks for (0 when disarmed).
+        cos_tilt: cos(roll) cos(pitch) of the estimate."""
         if not math.isfinite(vz_m_s):
             vz_m_s = 0.0
         low = not (thrust_demand_n >= self.thrust_low_fraction * hover_thrust_n)  # NaN -> low
@@ -50,5 +57,6 @@ class LandDetector:
         else:
             self._low_since_us = None
             quiet = False
-        self.landed = bool(on_ground or quiet)
+        upright = not cos_tilt < LANDED_MAX_TILT_COS          # NaN counts as upright
+        self.landed = bool((on_ground and (upright or low)) or quiet)
         return self.landed

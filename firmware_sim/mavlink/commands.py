@@ -176,6 +176,7 @@ class Commands:
             R.MAV_CMD_DO_CANCEL_MAG_CAL: lambda c: self._calibration(self._ep.calibration.cancel_mag, c),
             R.MAV_CMD_DO_SEND_BANNER: self._banner,
             R.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: self._reboot,
+            R.MAV_CMD_INJECT_FAILURE: self._inject_failure,
         }
 
     # --- entry ---------------------------------------------------------------------
@@ -447,6 +448,26 @@ class Commands:
         except OSError as exc:
             return Outcome(FAILED, f"{what}: {exc}")
         return OK if not reason else Outcome(FAILED, f"{what}: {reason}")
+
+    def _inject_failure(self, c: Cmd) -> Outcome:
+        """MAV_CMD_INJECT_FAILURE (param1 unit, param2 type, param3 instance, rounded as PX4
+        does: int(p + 0.5)).  px4: DENIED without a text while SYS_FAILURE_EN is 0
+        (mavlink_receiver.cpp), else the simulator's answer (mavquad/sim/failures.py:
+        ACCEPTED or UNSUPPORTED as PX4 SITL's handlers; where PX4 would send no ACK at
+        all, for a unit nobody handles, mavquad answers UNSUPPORTED with the reason).
+        ardupilot: UNSUPPORTED (ArduPilot has no handler; its SIM_* parameters do this)."""
+        if self._ep.identity.profile != "px4":
+            return Outcome(UNSUPPORTED)
+        if not self._ep.params["SYS_FAILURE_EN"]:
+            return Outcome(DENIED)
+        bad = _infinite(c, "p1", "p2", "p3")
+        if bad or not all(math.isfinite(v) for v in (c.p1, c.p2, c.p3)):
+            return Outcome(DENIED, f"failure injection: {bad or 'unit, type and instance'} not finite")
+        injector = self._ep.failures
+        if injector is None:
+            return Outcome(UNSUPPORTED, "failure injection: no simulator attached")
+        result, reason = injector.inject(int(c.p1 + 0.5), int(c.p2 + 0.5), int(c.p3 + 0.5))
+        return Outcome(result, reason)
 
     def _reboot(self, c: Cmd) -> Outcome:
         action = c.p1

@@ -72,14 +72,17 @@ class MavlinkEndpoint:
                  save_params: Callable[[], str | None] | None = None,
                  load_params: Callable[[], str | None] | None = None,
                  setup_signing: Callable[[bytes, int], None] | None = None,
-                 log_files: FileSource | None = None):
+                 log_files: FileSource | None = None, failures=None):
         """`commander` implements CommanderAPI; `params` the one parameter store (with
         param_defs.MAVLINK_PARAMS added for the stream rates; defaults apply without them).
         `save_params()` / `load_params()` serve PREFLIGHT_STORAGE (None or a reason);
         `setup_signing(key, initial_timestamp)` is called for a SETUP_SIGNING addressed to us.
         `log_files`: the host's log directory, shown read-only over MAVLink FTP.
+        `failures`: the simulator's failure injector (`inject(unit, type, instance)` ->
+        (MAV_RESULT, reason)) for MAV_CMD_INJECT_FAILURE, or None.
         """
         self.commander = commander
+        self.failures = failures
         self.params = params
         self.identity = Identity(sysid, profile)
         missing = [d for d in PROFILE_PARAMS[profile] if d.name not in params]

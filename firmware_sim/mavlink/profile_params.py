@@ -46,7 +46,6 @@ ARDUPILOT_INERT: list[ParamDef] = [
     _inert("FS_THR_ENABLE", I, 0, "", 0, 7, "RC throttle failsafe (mavquad has no receiver)"),
     _inert("FS_EKF_ACTION", I, 1, "", 0, 3, "EKF failsafe action"),
     _inert("FS_EKF_THRESH", F, 0.8, "", 0.0, 1.0, "EKF failsafe variance threshold"),
-    _inert("FS_CRASH_CHECK", I, 1, "", 0, 1, "crash check"),
     _inert("FS_OPTIONS", I, 0, "", 0, 1023, "failsafe options bitmask"),
     # flight-mode switch (ArduCopter/Parameters.cpp FLTMODE1..6, FLTMODE_CH)
     *[_inert(f"FLTMODE{i}", I, 0, "", 0, 28, f"flight mode of switch position {i}") for i in range(1, 7)],
@@ -107,4 +106,11 @@ PX4_INERT: list[ParamDef] = [
     _inert("BAT1_V_EMPTY", F, 3.5, "V", 2.5, 4.5, "cell voltage when empty"),
 ]
 
-PROFILE_PARAMS: dict[str, list[ParamDef]] = {"ardupilot": ARDUPILOT_INERT, "px4": PX4_INERT}
+# PX4's failure injection switch (src/modules/mavlink/mavlink_params.c SYS_FAILURE_EN;
+# mavlink_receiver.cpp answers MAV_CMD_INJECT_FAILURE DENIED while it is 0): bound, not inert
+PX4_LIVE: list[ParamDef] = [
+    ParamDef("SYS_FAILURE_EN", I, 0, "", 0, 1,
+             "(PX4) 1 enables MAV_CMD_INJECT_FAILURE (MAVSDK's Failure plugin); 0 answers it DENIED"),
+]
+
+PROFILE_PARAMS: dict[str, list[ParamDef]] = {"ardupilot": ARDUPILOT_INERT, "px4": PX4_INERT + PX4_LIVE}

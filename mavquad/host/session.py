@@ -25,6 +25,7 @@ from mavquad.io.mission_file import MissionFileError, read_mission_file
 from mavquad.host.console import Console
 from mavquad.host.plan_store import PlanStore
 from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
+from mavquad.sim.failures import FAILURE_PARAMS, Failures
 from mavquad.io.param_file import ParamFile, ParamFileError, load_params
 from mavquad.sim.plant import Plant, PlantConfig, hover_state
 from mavquad.host.runtime import RunLoop, RunStats
@@ -48,7 +49,7 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     profile's own inert parameters (mavlink/profile_params.py)."""
     store = cascade_params("tuned")
     for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
-                  PROFILE_PARAMS.get(profile, [])):
+                  FAILURE_PARAMS, PROFILE_PARAMS.get(profile, [])):
         store.add([d for d in table if d.name not in store])
     return store
 
@@ -102,6 +103,7 @@ class VehicleAssembly:
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
+        self.failures = Failures(self.plant, self.battery, self.params)
         # the vehicle's rate check, before the firmware's rate groups are built from them
         # (the table's ranges and rules hold the same: a value that breaks it was refused
         # when set or loaded, so this is a one-line error, never a traceback)
@@ -113,7 +115,8 @@ class VehicleAssembly:
                                    on_reboot=self._land_at_home,
                                    save_params=self._save_params if params_path else None,
                                    load_params=self._load_params if params_path else None,
-                                   log_files=LogDirSource(folder) if folder else None)
+                                   log_files=LogDirSource(folder) if folder else None,
+                                   failures=self.failures)
         self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
         self._land_at_home()
         self._init_mission(params_path, mission_path)
@@ -144,9 +147,11 @@ class VehicleAssembly:
             self.report_error("mission save", e)
 
     def _land_at_home(self) -> None:
-        """Landed, level, rotors stopped, at the origin (and the battery full again)."""
+        """Landed, level, rotors stopped, at the origin (the battery full again, injected
+        failures cleared: PX4 SITL's simulator restarts with the autopilot)."""
         self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
         self.battery.reset()
+        self.failures.reset()
 
     def _save_params(self) -> str | None:
         """PREFLIGHT_STORAGE save: write the --params file now."""

@@ -40,7 +40,7 @@ from firmware_sim.rate_group import RateGroup, period_us, validate_rates
 from firmware_sim.xp import NUMPY
 
 from mavquad.sim.model import MODELS, ModelConstants, rotor_inputs
-from mavquad.sim.plant import ground_contact, hover_state, rotor_speeds, stays_put
+from mavquad.sim.plant import crashes, ground_contact, hover_state, rotor_speeds, stays_put
 
 DIVERGED_DISTANCE_M = 1e4       # as mavquad.sim: a run this far off is stopped
 
@@ -110,6 +110,11 @@ class BatchPlant:
         # math.exp, as the scalar plant computes it each step (dt is fixed here)
         self.lag_a = np.array([math.exp(-dt_s / t) if t > 0.0 else 0.0 for t in tau])
         self.weight_n = np.broadcast_to(self.c.mass_kg * self.c.g, (self.n,))
+        # crash detection (a fleet's plants: mavquad.sim.fleet_physics); None = off (the
+        # experiments' batch simulator): per vehicle, the limits of Plant.crash_limits
+        self.crash_speed_m_s = None
+        self.cos_crash_tilt = None
+        self.crashed_now = None            # after a step: who touched down in a crash
 
     def reset(self, state, on_ground=None) -> None:
         """state: 12 rows (arrays over vehicles) [paper frame]; rotors at hover (airborne)
@@ -144,6 +149,7 @@ class BatchPlant:
                                         self.lagged, NUMPY)
             self.inputs = rotor_inputs(*self.rotor_w, self.c)
         self._new_command = False
+        self.crashed_now = None
         u, s = self.inputs, self.state
         grounded = None
         if self.on_ground.any():
@@ -153,6 +159,14 @@ class BatchPlant:
                 return
         new = rk4_stacked(self.deriv, s, self.dt_s, u, self.c, self.wind, np)
         if (new[2] <= 0.0).any():      # else ground_contact changes nothing
+            if self.crash_speed_m_s is not None:
+                hit = (new[2] <= 0.0) & ~self.on_ground
+                if grounded is not None:
+                    hit &= ~grounded
+                crash = hit & crashes(new[5], np.cos(new[6]) * np.cos(new[7]),
+                                      self.crash_speed_m_s, self.cos_crash_tilt)
+                if crash.any():        # the fleet puts these on their sides (Plant.crash)
+                    self.crashed_now = (crash, new[:, crash].copy())
             rows, touch = ground_contact(new, NUMPY)
             new = np.array(rows)
             self.on_ground = self.on_ground | touch

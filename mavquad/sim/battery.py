@@ -53,6 +53,9 @@ BATTERY_PARAMS: list[ParamDef] = [
     ParamDef("SIM_BATT_EFF", F, 0.75, "", 0.05, 1.0, "motor + ESC efficiency (electrical to shaft)"),
     ParamDef("SIM_BATT_AVI_W", F, 5.0, "W", 0.0, 1000.0, "avionics power"),
     ParamDef("SIM_BATT_SOC", F, 1.0, "", 0.0, 1.0, "state of charge at start / reset"),
+    ParamDef("SIM_BATT_VOLTAGE", F, 16.8, "V", 0.0, 60.0,
+             "setting it re-initialises the state of charge to this resting pack voltage "
+             "(ArduPilot SITL's; 16.8 V: a full 4S pack)"),
 ]
 
 
@@ -63,12 +66,35 @@ def config_from_params(p) -> BatteryConfig:
                          avionics_w=p["SIM_BATT_AVI_W"], initial_soc=p["SIM_BATT_SOC"])
 
 
+def soc_at_cell_v(cell_v: float) -> float:
+    """The state of charge whose open-circuit cell voltage is cell_v (the table inverted;
+    clamped to [0, 1])."""
+    if not cell_v > _CELL_V[0]:
+        return 0.0
+    if cell_v >= _CELL_V[-1]:
+        return 1.0
+    i = bisect_right(_CELL_V, cell_v) - 1
+    v0, v1, s0, s1 = _CELL_V[i], _CELL_V[i + 1], _SOC[i], _SOC[i + 1]
+    return s0 + (s1 - s0) * (cell_v - v0) / (v1 - v0)
+
+
+EMPTY_CELL_V = 3.6      # PX4's BAT1_V_EMPTY: the voltage of a pack forced empty (a failure)
+
+
 class Battery:
     def __init__(self, rotor_drag_nm_s2: float, config: BatteryConfig = BatteryConfig()):
         """rotor_drag_nm_s2: the plant's d (Table 3.1: 7.8e-7 N m s^2)."""
         self.d = rotor_drag_nm_s2
         self.config = config
+        self.forced_empty = False      # PX4's injected battery failure (BatterySimulator)
         self.reset()
+
+    def set_open_circuit_voltage(self, volts: float) -> None:
+        """Re-initialise the state of charge to the pack voltage `volts` at rest (ArduPilot
+        SITL's SIM_BATT_VOLTAGE: "changing this parameter will re-initialize the state of
+        charge of the battery based on this voltage")."""
+        self.soc = soc_at_cell_v(volts / self.config.cells)
+        self.volts = self.config.cells * cell_ocv_v(self.soc)
 
     def reset(self, soc: float | None = None) -> None:
         c = self.config
@@ -101,6 +127,8 @@ class Battery:
         self.soc = max(0.0, self.soc - mah / c.capacity_mah)
         self.amps = amps
         self.volts = e - r * amps
+        if self.forced_empty:          # PX4 BatterySimulator: empty cell voltage x cells
+            self.volts = EMPTY_CELL_V * c.cells
         return self.volts, self.amps
 
     @property

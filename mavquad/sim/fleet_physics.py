@@ -20,6 +20,8 @@ from typing import Sequence
 import numpy as np
 
 from mavquad.sim.batch import BatchPlant
+from mavquad.sim.model import rotor_inputs
+from mavquad.sim.plant import HEALTHY
 
 # a group smaller than this steps vehicle by vehicle (the batch's fixed cost is about 25
 # scalar steps: tools/bench_fleet.py --physics prints the crossover on the machine at hand)
@@ -38,6 +40,9 @@ class _Group:
                          on_ground=[p.on_ground for p in plants])
         # the rotors as they spin now (reset put them at hover or stopped)
         self.batch.rotor_w = tuple(np.array([p.rotor_w for p in plants]).T.copy())
+        self.batch.inputs = rotor_inputs(*self.batch.rotor_w, self.batch.c)
+        self.batch.crash_speed_m_s = np.array([p.crash_speed_m_s for p in plants])
+        self.batch.cos_crash_tilt = np.array([p.cos_crash_tilt for p in plants])
         self._commands: list = [None] * len(self.vehicles)
 
     def step(self) -> None:
@@ -56,6 +61,12 @@ class _Group:
         rotors = np.array(b.rotor_w).T.tolist()
         for v, s, g, w in zip(vehicles, states, grounded, rotors):
             v.plant.assign(tuple(s), g, tuple(w))
+        if b.crashed_now is not None:        # on their sides now; they leave the batch
+            mask, contact = b.crashed_now
+            for j, i in enumerate(np.flatnonzero(mask)):
+                p = vehicles[i].plant
+                s = tuple(contact[:, j].tolist())
+                p.crash(s, p.crash_reason_at(s) or "touchdown")
 
 
 class FleetPhysics:
@@ -81,8 +92,10 @@ class FleetPhysics:
         by_key: dict[tuple, list] = {}
         solo = []
         for v in self.vehicles:
-            cfg = v.plant.config
-            if cfg.turbulence_sigma_m_s > 0.0:       # the batch has no turbulence
+            p = v.plant
+            cfg = p.config
+            # the batch has no turbulence, no motor faults; a crashed plant rests alone
+            if cfg.turbulence_sigma_m_s > 0.0 or p.motor_gain is not HEALTHY or p.crashed:
                 solo.append(v)
             else:
                 by_key.setdefault((cfg.model, tuple(cfg.wind_xyz_m_s)), []).append(v)

@@ -12,6 +12,13 @@
 - Wind: a constant air-mass velocity plus seeded turbulence (an Ornstein-Uhlenbeck process
   per axis), acting through the drag K_D of eq. 13; the simplified model has no drag, so no
   wind.
+- Motor faults: each rotor's thrust (and torque) scaled by `motor_gain` (1 healthy, 0 dead,
+  0.5 a weak motor: ArduPilot SITL's SIM_ENGINE_MUL, PX4's injected "motor off"), applied
+  to the commanded w^2 before the speed limit, so the mixer saturates as it would.
+- Crashes (`crash_limits`): touching the ground faster than a vertical speed, or tilted
+  more than an angle, is a crash: the vehicle ends on its side (roll 90 deg towards where
+  it leaned), at rest, its propellers broken (no thrust) until the next reset.  What the
+  flight controller makes of it is its own business (the commander's crash check).
 
 The rotor and ground rules are written once (rotor_speeds, stays_put, ground_contact)
 against an array namespace (firmware_sim.xp): Plant runs their scalar form for one
@@ -83,6 +90,20 @@ def ground_contact(s, xp):
 
 _rotor_speeds = scalar_form(rotor_speeds)
 _ground_contact = scalar_form(ground_contact)
+HEALTHY = (1.0, 1.0, 1.0, 1.0)
+
+
+def crashes(vz_m_s, cos_tilt, crash_speed_m_s, cos_crash_tilt):
+    """Whether a touchdown at vertical speed vz (up positive) with cos(tilt) =
+    cos(phi) cos(theta) is a crash (floats or arrays)."""
+    return (-vz_m_s > crash_speed_m_s) | (cos_tilt < cos_crash_tilt)
+
+
+def crashed_state(s) -> tuple:
+    """Where a crash leaves the vehicle: on the ground at (x, y), on its side (roll +-90 deg
+    towards where it rolled, pitch 0, heading kept), at rest."""
+    roll = math.copysign(0.5 * math.pi, s[6]) if s[6] != 0.0 else 0.5 * math.pi
+    return (s[0], s[1], 0.0, 0.0, 0.0, 0.0, roll, 0.0, s[8], 0.0, 0.0, 0.0)
 
 
 class Plant:
@@ -94,6 +115,11 @@ class Plant:
         self._turb = [0.0, 0.0, 0.0]
         self._noise = np.zeros((0, 3))
         self._noise_i = 0
+        self.motor_gain = HEALTHY
+        self.crash_speed_m_s = math.inf         # crash_limits(): off until the host sets them
+        self.cos_crash_tilt = -2.0
+        self.crashed = False
+        self.crash_reason: str | None = None
         self.reset(hover_state(), on_ground=False)
 
     def set_truth(self, airframe: Airframe, config: PlantConfig) -> None:
@@ -119,8 +145,45 @@ class Plant:
         self.rotor_w = tuple(rotor_w)
         self.inputs = rotor_inputs(*self.rotor_w, self.constants)
         self._last_cmd = None
+        self.crashed = False                   # a new vehicle, new propellers
+        self.crash_reason = None
         self.revision += 1
 
+    def set_motor_gain(self, gains: tuple) -> None:
+        """Each rotor's thrust factor (motor faults); (1, 1, 1, 1) is healthy."""
+        gains = tuple(float(g) for g in gains)
+        if len(gains) != 4 or not all(0.0 <= g <= 1.0 for g in gains):
+            raise ValueError("four motor gains in [0, 1]")
+        if gains != self.motor_gain:
+            self.motor_gain = HEALTHY if gains == HEALTHY else gains
+            self._last_cmd = None
+            self.revision += 1
+
+    def crash_limits(self, speed_m_s: float, tilt_rad: float) -> None:
+        """A touchdown faster than speed_m_s [m/s down] or tilted more than tilt_rad is a
+        crash (inf / pi: never)."""
+        self.crash_speed_m_s = float(speed_m_s)
+        self.cos_crash_tilt = math.cos(tilt_rad) if tilt_rad < math.pi else -2.0
+        self.revision += 1
+
+    def crash(self, s: tuple, reason: str) -> None:
+        """The vehicle hit the ground (state s at the contact): it lies on its side."""
+        self.state = crashed_state(s)
+        self.on_ground = True
+        self.crashed = True
+        self.crash_reason = reason
+        self.rotor_w = (0.0, 0.0, 0.0, 0.0)
+        self.inputs = rotor_inputs(*self.rotor_w, self.constants)
+        self._last_cmd = None
+        self.revision += 1
+
+    def crash_reason_at(self, s: tuple) -> str | None:
+        """Why touching the ground in state s is a crash, or None."""
+        if -s[5] > self.crash_speed_m_s:
+            return f"touchdown at {-s[5]:.1f} m/s"
+        if math.cos(s[6]) * math.cos(s[7]) < self.cos_crash_tilt:
+            return f"touchdown tilted {math.degrees(math.acos(max(-1.0, min(1.0, math.cos(s[6]) * math.cos(s[7]))))):.0f} deg"
+        return None
     def assign(self, state: tuple, on_ground: bool, rotor_w: tuple) -> None:
         """The state a fleet's batch stepped this vehicle to (mavquad.sim.fleet_physics):
         not a reset (no revision bump, no checks); should this plant step alone next, it
@@ -150,13 +213,17 @@ class Plant:
 
     def step(self, cmd: MotorCommand, dt_s: float) -> None:
         """Advance by dt_s with the motor command held."""
+        if self.crashed:         # on its side, propellers broken: nothing moves
+            return
         c = self.constants
         tau = self.airframe.motor_tau_s
         if cmd is not self._last_cmd or tau > 0.0:
             # Ideal motors reach a held command at once: recompute only when it changes
             # (the attitude loop runs at 400 Hz, the physics at 1 kHz).
             lagged = tau > 0.0
-            self.rotor_w = _rotor_speeds(cmd, self.rotor_w, self.w_sq_max,
+            g = self.motor_gain
+            flown = cmd if g is HEALTHY else tuple(q * k for q, k in zip(cmd, g))
+            self.rotor_w = _rotor_speeds(flown, self.rotor_w, self.w_sq_max,
                                          math.exp(-dt_s / tau) if lagged else 0.0, lagged)
             self.inputs = rotor_inputs(*self.rotor_w, c)
             self._last_cmd = cmd
@@ -168,6 +235,10 @@ class Plant:
             self.on_ground = False
         s = rk4_step(self._deriv, self.state, dt_s, u, c, wind, math)
         if s[2] <= 0.0:          # at or below the ground (else ground_contact changes nothing)
+            reason = self.crash_reason_at(s)
+            if reason is not None:
+                self.crash(s, reason)
+                return
             s, self.on_ground = _ground_contact(s)
         self.state = s
 
