@@ -211,6 +211,17 @@ def test_ardupilot_dead_motor_falls_crashes_and_the_crash_check_disarms():
     c.close()
 
 
+def test_ardupilot_too_little_thrust_everywhere_is_a_potential_thrust_loss_once():
+    c = _hover("ardupilot")
+    c.param_set_send("SIM_ENGINE_MUL", 0.45)                     # T/W 2 x 0.45: cannot hold
+    c.param_set_send("SIM_ENGINE_FAIL", 0b1111)
+    texts = [t for _, t in _texts(c.advance(10))]
+    losses = [t for t in texts if t.startswith("Potential Thrust Loss (")]
+    assert len(losses) == 1, texts                               # boost latched: said once
+    assert c.truth.altitude_m < 15.0 and not c._session.plant.crashed
+    c.close()
+
+
 def test_ardupilot_a_70_percent_motor_still_hovers():
     c = _hover("ardupilot")
     c.param_set_send("SIM_ENGINE_MUL", 0.7)

@@ -234,8 +234,12 @@ class Commander:
             ctx.flight.left_ground = True
         if not ctx.armed:
             return None
+        fw = self.firmware
+        throttle = (fw_att.thrust_n / fw.max_thrust_n if fw is not None and fw_att is not None
+                    and fw.max_thrust_n > 0 else 0.0)
         self.crash_check.update(t_us, est, self.land_detector.landed, self.mode, fw_att,
-                                self.accel.acc)
+                                self.accel.acc, throttle,
+                                fw.motor_command if fw is not None else ())
         if not ctx.armed:                          # the crash check disarmed
             return None
         if self.crash_check.motors_locked:         # px4 lockdown: armed, motors stopped

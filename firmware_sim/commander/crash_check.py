@@ -7,6 +7,11 @@ on its side or otherwise far from the attitude it asked for.
   get_att_error_angle_deg: between the attitude asked for and the one flown) over
   CRASH_CHECK_ANGLE_DEVIATION_DEG 30 deg, continuously for CRASH_CHECK_TRIGGER_SEC 2 s:
   "Crash: Disarming" (EMERGENCY) and the motors are disarmed.
+  And thrust_loss_check(): armed, not landed, the attitude asked for within 15 deg of level,
+  the collective at 90 % or more (and at least 25 %), descending, attitude error under
+  30 deg, for THRUST_LOSS_CHECK_TRIGGER_SEC 1 s: "Potential Thrust Loss (N)" (EMERGENCY),
+  N the motor with the highest output (AP_MotorsMatrix get_lost_motor).  ArduCopter then
+  boosts the other motors; mavquad's mixer already gives what it has, so only the text.
 - px4 (FailureDetector.cpp updateAttitudeStatus, Commander.cpp): roll beyond FD_FAIL_R or
   pitch beyond FD_FAIL_P (60 deg) for FD_FAIL_R_TTRI / FD_FAIL_P_TTRI (0.3 s) while armed
   is an attitude failure.  Within COM_LKDOWN_TKO (3 s) of the take-off: "Critical failure
@@ -31,6 +36,9 @@ ARDUPILOT_TRIGGER_S = 2.0           # CRASH_CHECK_TRIGGER_SEC
 ARDUPILOT_ACCEL_MAX = 3.0           # CRASH_CHECK_ACCEL_MAX [m/s^2]
 FLIGHT_TERMINATION_OPEN = 121212    # CBRK_FLIGHTTERM's "disabled" key
 NO_CRASH_CHECK_MODES = ("ACRO", "FLIP")
+THRUST_LOSS_TILT_DEG = 15.0         # THRUST_LOSS_CHECK_ANGLE_DEVIATION_CD / 100
+THRUST_LOSS_THROTTLE = 0.9          # THRUST_LOSS_CHECK_MINIMUM_THROTTLE
+THRUST_LOSS_TRIGGER_S = 1.0         # THRUST_LOSS_CHECK_TRIGGER_SEC
 
 CRASH_PARAMS: dict[str, list[ParamDef]] = {
     "ardupilot": [
@@ -88,17 +96,48 @@ class CrashCheck:
         self._pitch_since_us: int | None = None
         self._takeoff_us: int | None = None
         self._was_landed = True
+        self._loss_since_us: int | None = None
+        self.thrust_loss_reported = False
+        self._boost = False
 
-    def update(self, t_us: int, est, landed: bool, mode: str, attitude_sp, accel) -> None:
+    def update(self, t_us: int, est, landed: bool, mode: str, attitude_sp, accel,
+               throttle: float = 0.0, motors=()) -> None:
         """est: the Estimate (paper frame); attitude_sp: the attitude asked for (or None);
-        accel: the earth-frame acceleration estimate [m/s^2; paper frame]."""
+        accel: the earth-frame acceleration estimate [m/s^2; paper frame]; throttle: the
+        collective asked for as a fraction of the maximum; motors: the motor outputs."""
         if self._was_landed and not landed:
             self._takeoff_us = t_us
         self._was_landed = landed
         if self.profile == "ardupilot":
             self._ardupilot(t_us, est, landed, mode, attitude_sp, accel)
+            self._thrust_loss(t_us, est, landed, attitude_sp, throttle, motors)
         else:
             self._px4(t_us, est)
+
+    def _thrust_loss(self, t_us, est, landed, attitude_sp, throttle, motors) -> None:
+        if self._boost:      # "exit immediately if thrust boost is already engaged"; the
+            # motors library drops the boost once the output no longer needs it
+            if not throttle >= THRUST_LOSS_THROTTLE or landed:
+                self._boost = False
+            return
+        if landed or attitude_sp is None or not motors:
+            self._loss_since_us = None
+            return
+        tilt_sp = math.degrees(math.hypot(attitude_sp.phi_rad, attitude_sp.theta_rad))
+        err = math.degrees(thrust_vector_error_rad(attitude_sp.phi_rad, attitude_sp.theta_rad,
+                                                   est.phi_rad, est.theta_rad, est.psi_rad))
+        if (tilt_sp > THRUST_LOSS_TILT_DEG or not throttle >= THRUST_LOSS_THROTTLE
+                or not est.vz_m_s < 0.0 or err >= ARDUPILOT_ANGLE_DEG):
+            self._loss_since_us = None
+            return
+        if self._loss_since_us is None:
+            self._loss_since_us = t_us
+        if t_us - self._loss_since_us >= THRUST_LOSS_TRIGGER_S * 1e6:
+            self._loss_since_us = None          # ArduCopter resets its counter and boosts
+            lost = max(range(len(motors)), key=lambda i: motors[i]) + 1
+            self.thrust_loss_reported = True
+            self._boost = True
+            self._message(SEV_EMERGENCY, f"Potential Thrust Loss ({lost})")
 
     def _ardupilot(self, t_us, est, landed, mode, attitude_sp, accel) -> None:
         if not self.params["FS_CRASH_CHECK"] or landed or mode in NO_CRASH_CHECK_MODES \
