@@ -311,3 +311,35 @@ def test_ardupilot_wind_parameters_push_a_hovering_vehicle_through_the_default_d
                                      abs=1.5)
     assert math.hypot(*t.position_ned_m[:2]) < 1.0
     c.close()
+
+
+# --- mavquad sim --fault ------------------------------------------------------------------
+def test_fault_specs_parse_and_bad_ones_are_one_line():
+    from mavquad.sim.fault_plan import FaultEvent, parse_fault
+    assert parse_fault("motor2@3s:0.5") == FaultEvent(3_000_000, 2, 0.5)
+    assert parse_fault("motor4@0.25s") == FaultEvent(250_000, 4, 0.0)
+    for bad in ("motor5@1s", "motor1@-1s", "motor1@1s:1.5", "gps@1s", "motor1@1"):
+        with pytest.raises(ValueError) as e:
+            parse_fault(bad)
+        assert "expected motorN@Ts[:F]" in str(e.value) or "within 0..1" in str(e.value)
+
+
+def test_the_step_with_a_weak_motor_is_flown_with_it_from_its_time():
+    from mavquad.experiments.step import run_step
+    from mavquad.sim.fault_plan import parse_fault
+    clean = run_step((1.0, 1.0, -11.0), duration_s=4.0)
+    weak = run_step((1.0, 1.0, -11.0), duration_s=4.0, faults=[parse_fault("motor2@2s:0.6")])
+    t = clean.log.column("t_s")
+    before = [i for i, v in enumerate(t) if v < 1.99]
+    for col in ("east_m", "yaw_rad"):
+        a, b = clean.log.column(col), weak.log.column(col)
+        assert all(a[i] == b[i] for i in before)                  # identical until the fault
+    assert abs(weak.final_ned[1] - 1.0) > abs(clean.final_ned[1] - 1.0) + 0.05
+    assert abs(weak.log.column("yaw_rad")[-1]) > 0.05             # the lost torque turns it
+
+
+def test_sim_refuses_a_bad_fault_before_flying():
+    from click.testing import CliRunner
+    from mavquad.cli import main
+    r = CliRunner().invoke(main, ["sim", "--to", "1,0,-10", "--duration", "1", "--fault", "rotor1@1s"])
+    assert r.exit_code == 2 and "expected motorN@Ts[:F]" in r.output

@@ -63,8 +63,11 @@ def main() -> None:
               help="drag K_D of eq. 13 [N s/m] (0 = the paper's simplified case)")
 @click.option("--turbulence", type=click.FloatRange(min=0.0, max=20.0), default=0.0, show_default=True,
               help="turbulence standard deviation [m/s], seeded by --seed")
+@click.option("--fault", "fault_specs", multiple=True, metavar="motorN@Ts[:F]",
+              help="repeatable: motor N (1 front, 2 right, 3 back, 4 left) at T s gets thrust "
+                   "factor F (0 dead, default; 0.5 half), e.g. motor2@3s:0.5")
 def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, wind_text,
-        drag_text, turbulence):
+        drag_text, turbulence, fault_specs):
     """Fly a setpoint step headless and print per-axis step-response figures.
 
     The step is the paper's experiment: the setpoint jumps at t = 0 and the cascade's raw
@@ -78,6 +81,11 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, 
         raise click.BadParameter("down must be <= 0: the ground is at down = 0")
     wind = _floats(wind_text, (3,), "--wind")
     drag = _floats(drag_text, (3,), "--drag")
+    from mavquad.sim.fault_plan import parse_fault
+    try:
+        faults = [parse_fault(f) for f in fault_specs]
+    except ValueError as e:
+        raise click.BadParameter(str(e), param_hint="'--fault'") from None
     if min(drag) < 0:
         raise click.BadParameter("--drag must be >= 0")
     if log_path:                          # refused before the flight, not after it
@@ -97,7 +105,8 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, 
     config = PlantConfig(model=model, wind_xyz_m_s=frames.paper_from_ned(*wind),
                          turbulence_sigma_m_s=turbulence)
     result = run_step(tuple(to[:3]), yaw, from_ned=tuple(start), duration_s=duration, gains=gains,
-                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config)
+                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config,
+                      faults=faults)
     if log_path:
         import io
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Sequence
 
 from firmware_sim import frames
 from firmware_sim.airframe import TABLE_3_1, Airframe
@@ -13,6 +14,7 @@ from firmware_sim.types import PositionSetpoint
 from mavquad.host.clock import LockstepClock, RealTimeClock, prepare_realtime
 from mavquad.io.flight_log import FlightLog
 from mavquad.experiments.metrics import StepMetrics, step_metrics
+from mavquad.sim.fault_plan import FaultEvent, FaultPlan
 from mavquad.sim.plant import PlantConfig, hover_state
 from mavquad.host.scheduler import Scheduler
 from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one vehicle and a batch
@@ -38,8 +40,9 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
              from_ned: tuple[float, float, float] = (0.0, 0.0, -10.0), duration_s: float = 5.0,
              gains: str = "tuned", model: str = "full", speed: float | None = None, seed: int = 0,
              airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
-             params_override: dict | None = None) -> StepResult:
-    """Fly the step; speed None = as fast as possible, else paced at speed x real time."""
+             params_override: dict | None = None, faults: Sequence[FaultEvent] = ()) -> StepResult:
+    """Fly the step; speed None = as fast as possible, else paced at speed x real time.
+    faults: motor faults at vehicle times (mavquad/sim/fault_plan.py)."""
     x, y, z = frames.paper_from_ned(*to_ned)
     sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
     vehicle = build_vehicle(FixedSetpoint(sp), preset=gains, model=model, airframe=airframe,
@@ -54,6 +57,9 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
     log = FlightLog()
     sched = Scheduler(vehicle, clock)
     sched.every(LOG_RATE_HZ, lambda t: log.record(t, vehicle))
+    if faults:                        # checked at 1 kHz: a fault lands on its physics tick
+        plan = FaultPlan(faults, vehicle.plant)
+        sched.every(vehicle.physics_hz, plan.due)
     end_us = int(round(duration_s * 1e6))
     diverged = False
 
