@@ -151,7 +151,10 @@ def achieved_factor(speed: float, flying: bool, wall_s: float,
     """Vehicle seconds per wall second seen by a client, and the loop's own stats (with
     `cpu_ms_per_vehicle_s`).  tree: run that checkout's mavquad instead of this one."""
     env = {"PYTHONPATH": tree} if tree else None
-    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats", env=env)
+    # cwd too: `python -m` puts the working directory first on sys.path, before PYTHONPATH,
+    # so run from this checkout's root the "base" child would import this checkout
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats", env=env,
+                    cwd=tree)
     try:
         c = _client(rp.port(0))
         if flying and not _take_off(c):

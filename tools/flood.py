@@ -16,7 +16,7 @@ exit the vehicle's own --stats line adds what its loop counted (kernel drops, in
 The machine is shared: run it more than once and quote the spread.
 
 Usage: python tools/flood.py [--mode mutated|set-home|acks] [--seconds S] [--speed X]
-                             [--clients N --rate R] [--link udpin|tcpin]
+                             [--clients N --rate R] [--link udpin|tcpin] [--tree DIR]
 """
 from __future__ import annotations
 
@@ -174,12 +174,18 @@ class Bystander:
         return max((b - a for a, b in zip(hb, hb[1:])), default=float("nan"))
 
 
-def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
+def _tree_env(tree: str | None) -> dict:
+    """RunProcess arguments that run another checkout's mavquad (cwd too: `python -m` puts
+    the working directory before PYTHONPATH on sys.path)."""
+    return {"env": {"PYTHONPATH": tree}, "cwd": tree} if tree else {}
+
+
+def flood(mode: str, seconds: float, speed: float, transport: str, tree: str | None) -> None:
     link = "tcpin:127.0.0.1:0" if transport == "tcpin" else "udpin:127.0.0.1:0"
     args = ["--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--quiet", "--stats"]
     if transport == "tcpin":
         args += ["--link", link]
-    rp = RunProcess(*args)
+    rp = RunProcess(*args, **_tree_env(tree))
     try:
         by = Bystander(rp.port(0))
         by.listen(2.0)                                   # before: the undisturbed speed
@@ -219,9 +225,9 @@ def flood(mode: str, seconds: float, speed: float, transport: str) -> None:
           f"slips {stats.get('slips')}, tick lateness p99 {stats.get('late_p99_us')} us")
 
 
-def acks(clients: int, rate: float, seconds: float) -> None:
+def acks(clients: int, rate: float, seconds: float, tree: str | None) -> None:
     """`clients` stations, each `rate` COMMAND_LONG/s; the ACK round trip per command."""
-    with RunProcess("--link", "udpin:127.0.0.1:0", "--quiet") as rp:
+    with RunProcess("--link", "udpin:127.0.0.1:0", "--quiet", **_tree_env(tree)) as rp:
         port = rp.port(0)
         cs = []
         for i in range(clients):
@@ -270,11 +276,16 @@ def main() -> None:
                     help="where the flooder sends (the bystander is on udpin)")
     ap.add_argument("--clients", type=int, default=10)
     ap.add_argument("--rate", type=float, default=200.0, help="per client, --mode acks")
+    ap.add_argument("--tree", metavar="DIR", help="run that checkout's mavquad (e.g. the tree "
+                                                  "before a change) instead of this one")
     args = ap.parse_args()
+    tree = os.path.abspath(args.tree) if args.tree else None
+    if tree:
+        print(f"vehicle: {tree}")
     if args.mode == "acks":
-        acks(args.clients, args.rate, args.seconds)
+        acks(args.clients, args.rate, args.seconds, tree)
     else:
-        flood(args.mode, args.seconds, args.speed, args.link)
+        flood(args.mode, args.seconds, args.speed, args.link, tree)
 
 
 if __name__ == "__main__":
