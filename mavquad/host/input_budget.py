@@ -23,27 +23,12 @@ MAX_WAKE_NS = 1_000_000      # ... and at most 1 ms of wall time, whatever is sa
                              # a flood without it: p99 lateness 10-20 ms at 1x)
 
 
-class InputBudget:
-    """Tokens of wall time [ns] earned per tick, spent by input (may go negative: a debt)."""
+def budget_ns(tick_wall_ns: float, share: float = INPUT_SHARE,
+              burst_ticks: int = INPUT_BURST_TICKS) -> tuple[float, float]:
+    """(earned per tick, most saved up) [ns of wall time] for a tick of `tick_wall_ns`.
 
-    def __init__(self, tick_wall_ns: float, share: float = INPUT_SHARE,
-                 burst_ticks: int = INPUT_BURST_TICKS, min_burst_ns: float = MIN_BURST_NS):
-        self.earn_ns = share * tick_wall_ns
-        self.cap_ns = max(self.earn_ns * burst_ticks, float(min_burst_ns))
-        self.tokens_ns = self.cap_ns
-        self._ticks = 0
-
-    def wake_ns(self, ticks: int) -> float:
-        """What one wake may spend now [ns] (<= 0: nothing, wait for the next tick)."""
-        left = self.available_ns(ticks)
-        return left if left < MAX_WAKE_NS else MAX_WAKE_NS
-
-    def available_ns(self, ticks: int) -> float:
-        """The budget left [ns] once `ticks` ticks in all have run (<= 0: spent)."""
-        if ticks != self._ticks:
-            self.tokens_ns = min(self.cap_ns, self.tokens_ns + (ticks - self._ticks) * self.earn_ns)
-            self._ticks = ticks
-        return self.tokens_ns
-
-    def spend(self, ns: float) -> None:
-        self.tokens_ns -= ns
+    The run loop keeps the tokens itself, in local variables (runtime.RunLoop.run): at 1x it
+    wakes every tick, and three method calls a wake measured +7.7 % function calls per
+    vehicle second (sys.setprofile count, 39,232 -> 42,241)."""
+    earn_ns = share * tick_wall_ns
+    return earn_ns, max(earn_ns * burst_ticks, float(MIN_BURST_NS))

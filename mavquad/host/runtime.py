@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Callable, Protocol, Sequence
 
 from mavquad.host.clock import RealTimeClock, prepare_realtime
-from mavquad.host.input_budget import MAX_RECORDS_PER_WAKE, InputBudget
+from mavquad.host.input_budget import MAX_RECORDS_PER_WAKE, MAX_WAKE_NS, budget_ns
 from mavquad.transports.base import Link
 
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
@@ -340,7 +340,9 @@ class RunLoop:
         fd_map = self._fd_map()
         fds = list(fd_map)
         fd_version = self._fd_signature()
-        budget = InputBudget(pacer.deadline_ns(tick_us) - pacer.deadline_ns(0))
+        # the input budget (input_budget.py), kept here in locals: no call per wake
+        earn_ns, cap_ns = budget_ns(pacer.deadline_ns(tick_us) - pacer.deadline_ns(0))
+        tokens_ns, tokens_ticks = cap_ns, 0
         pending = self._pending
         wall0_ns = mono()
         t_start_us = vehicle.t_us
@@ -360,7 +362,12 @@ class RunLoop:
             early_ns = deadline_ns - now_ns
             if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
                 timeout_s = early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0
-                left_ns = budget.wake_ns(ticks)
+                if ticks != tokens_ticks:          # earned since the last wake
+                    tokens_ns += (ticks - tokens_ticks) * earn_ns
+                    if tokens_ns > cap_ns:
+                        tokens_ns = cap_ns
+                    tokens_ticks = ticks
+                left_ns = tokens_ns if tokens_ns < MAX_WAKE_NS else MAX_WAKE_NS
                 ready = ()
                 try:
                     if left_ns <= 0:
@@ -386,7 +393,7 @@ class RunLoop:
                     self._poll_endpoint()      # answer now, not at the next tick
                     self._flush()
                     t_ns = mono()
-                    budget.spend(t_ns - last_poll_ns)
+                    tokens_ns -= t_ns - last_poll_ns
                     input_ns += t_ns - last_poll_ns
                     last_poll_ns = t_ns
                 if last_poll_ns >= next_house_ns:
