@@ -2,7 +2,7 @@
 sending the answers) before it steps the vehicle again.
 
 Each physics tick earns INPUT_SHARE of the tick's wall period (at --speed 1 and 1 kHz
-physics: 0.5 ms per 1 ms tick); what is not used is saved up to INPUT_BURST_TICKS ticks'
+physics: 0.75 ms per 1 ms tick); what is not used is saved up to INPUT_BURST_TICKS ticks'
 worth (a burst -- a mission upload, ten clients connecting -- is handled at once), and what
 a wake overspends (a datagram holding many messages) is paid back by the next ticks before
 any socket is read again.  One wake takes at most MAX_RECORDS_PER_WAKE reads and
@@ -14,7 +14,10 @@ each wake), so the tick path costs nothing extra.
 """
 from __future__ import annotations
 
-INPUT_SHARE = 0.5            # of each tick's wall period input may use while input waits
+INPUT_SHARE = 0.75           # of each tick's wall period input may use while input waits: a
+                             # tick costs 20 us at 1x, so the vehicle keeps time; at 0.5, 10
+                             # clients x 200 commands/s (30 % of a core) fell behind whenever
+                             # other processes took half the machine (median ACK 0.45 s)
 INPUT_BURST_TICKS = 20       # unused budget kept at most this many ticks' worth
 MIN_BURST_NS = 2_000_000     # ... and at least 2 ms (at high --speed a tick is microseconds)
 MAX_RECORDS_PER_WAKE = 64    # reads (datagrams, stream chunks) handled per wake at most
