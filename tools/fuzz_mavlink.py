@@ -7,7 +7,7 @@ what counts as a failure).  Prints inputs/s every 100,000 inputs and the total a
 
 A failure stops the run with the traceback; atheris writes the input as crash-<sha1> (in
 --artifacts).  Copy it into tests/fuzz_corpus/ (tests/test_fuzz_mavlink.py replays every
-file there) and fix the vehicle.  Without atheris installed (`pip install atheris`), the
+file there) and fix the vehicle.  Without atheris installed (`pip install -e .[fuzz]`), the
 inputs are random bytes instead (no coverage guidance), said in the output.
 
 Usage: python tools/fuzz_mavlink.py [--runs N] [--profile ardupilot|px4] [--corpus DIR]
