@@ -15,6 +15,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from firmware_sim.control.cascade import Cascade
+from firmware_sim.estimator import Estimator, EstimatorStatus
 from firmware_sim.params import ParamStore
 from firmware_sim.rate_group import RateGroup
 from firmware_sim.types import AttitudeSetpoint, MotorCommand, PositionSetpoint, SensorSample
@@ -55,8 +56,13 @@ class FixedSetpoint:
 
 
 class Firmware:
-    def __init__(self, params: ParamStore, setpoint_source: SetpointSource | None = None):
+    def __init__(self, params: ParamStore, setpoint_source: SetpointSource | None = None,
+                 origin: tuple[float, float, float] | None = None):
+        """origin: the local frame's origin (the boot position) [deg, deg, m AMSL], which the
+        estimator needs to place GPS fixes; only samples with raw sensors use it."""
         self.params = params
+        self.origin = origin
+        self.estimator: Estimator | None = None      # built at the first raw sample
         self.cascade = Cascade(params)
         self.setpoint_source = setpoint_source
         self.position_group = RateGroup(params["POS_RATE_HZ"])
@@ -64,6 +70,7 @@ class Firmware:
         self.position_setpoint: PositionSetpoint | None = None
         self.attitude_setpoint: AttitudeSetpoint | None = None
         self.motor_command: MotorCommand = MOTORS_OFF
+        self.last_sample: SensorSample | None = None     # with the estimate, as the cascade saw it
         self._active = False
 
     # --- what the commander reads of the cascade (no reaching into it) ------------------
@@ -98,7 +105,23 @@ class Firmware:
         a, b = self.position_group.next_due_us, self.attitude_group.next_due_us
         return a if a < b else b
 
+    def estimator_status(self, t_us: int) -> EstimatorStatus | None:
+        """The estimator's status now; None while the host hands the true state (ideal
+        sensors): then everything the estimate has is valid."""
+        return self.estimator.status(t_us) if self.estimator is not None else None
+
     def update(self, sample: SensorSample, t_us: int) -> MotorCommand:
+        raw = sample.raw
+        if raw is not None:
+            # realistic sensors: the estimator's solution is what everything downstream reads
+            est = self.estimator
+            if est is None:
+                if self.origin is None:
+                    raise ValueError("raw sensor samples need the firmware's origin (Firmware(origin=...))")
+                est = self.estimator = Estimator(self.params, self.origin)
+            sample = SensorSample(sample.t_us, est.update(raw, t_us), sample.on_ground,
+                                  sample.battery_v, sample.battery_a, raw)
+        self.last_sample = sample
         dt_pos = self.position_group.due(t_us)
         if dt_pos:
             sp = self.setpoint_source.update(sample, t_us) if self.setpoint_source else None

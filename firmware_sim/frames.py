@@ -70,6 +70,16 @@ def frd_rates_from_paper(wx: float, wy: float, wz: float) -> tuple[float, float,
     return (wx, -wy, -wz)
 
 
+def frd_from_paper_body(x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Any body vector (specific force, field) forward-left-up -> FRD."""
+    return (x, -y, -z)
+
+
+def paper_body_from_frd(x: float, y: float, z: float) -> tuple[float, float, float]:
+    """Any body vector FRD -> forward-left-up."""
+    return (x, -y, -z)
+
+
 def quaternion_from_ned_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     """Z-Y-X Euler angles (NED/FRD) -> unit quaternion (w, x, y, z), MAVLink's order."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)

@@ -28,13 +28,73 @@ class Estimate(NamedTuple):
     wz_rad_s: float
 
 
+class ImuReading(NamedTuple):
+    """One IMU sample: the mean over `dt_s` up to the sample time [SI; paper body frame FLU]."""
+    gx_rad_s: float
+    gy_rad_s: float
+    gz_rad_s: float
+    ax_m_s2: float              # specific force (at rest, level: +g on z)
+    ay_m_s2: float
+    az_m_s2: float
+    dt_s: float                 # since the previous sample
+    temperature_c: float
+
+
+class GpsFix(NamedTuple):
+    """One GNSS solution as a receiver reports it (WGS-84; velocity NED, as receivers do)."""
+    seq: int                    # counts fixes: a new one has a new seq
+    t_meas_us: int              # vehicle time the solution is valid at (arrives later)
+    fix_type: int               # GPS_FIX_TYPE: 0 no GPS, 1 no fix, 2 2D, 3 3D
+    satellites: int
+    hdop: float
+    vdop: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float                # AMSL
+    vn_m_s: float
+    ve_m_s: float
+    vd_m_s: float
+    h_acc_m: float              # 1-sigma accuracies the receiver claims
+    v_acc_m: float
+    s_acc_m_s: float
+
+
+class BaroReading(NamedTuple):
+    seq: int
+    pressure_pa: float
+    temperature_c: float
+
+
+class MagReading(NamedTuple):
+    """Magnetic field [gauss; paper body frame FLU]."""
+    seq: int
+    x_gauss: float
+    y_gauss: float
+    z_gauss: float
+
+
+class RawSensors(NamedTuple):
+    """The sensor readings of one sample: the IMU is new each sample; the slower sensors
+    repeat their latest reading (a new one has a new seq); None: no data (absent or off)."""
+    imu: ImuReading | None
+    gps: GpsFix | None
+    baro: BaroReading | None
+    mag: MagReading | None
+
+
 class SensorSample(NamedTuple):
-    """What the hardware layer hands the firmware each physics tick."""
+    """What the hardware layer hands the firmware each physics tick.
+
+    Two kinds (`--sensors`): ideal, where `estimate` is the true state and `raw` is None
+    (the paper's experiment: the cascade flies on the truth), and realistic, where `raw`
+    holds the sensor readings, `estimate` is None, and the firmware's estimator
+    (firmware_sim/estimator) fills it in before anything else reads the sample."""
     t_us: int
-    estimate: Estimate          # navigation solution (truth plus configured noise)
+    estimate: Estimate | None   # navigation solution (None: the firmware estimates it from raw)
     on_ground: bool             # contact switch: the plant's ground-contact flag
     battery_v: float            # NaN when no battery is modelled
     battery_a: float            # current drawn [A]; NaN when no battery is modelled
+    raw: RawSensors | None = None
 
 
 class PositionSetpoint(NamedTuple):

@@ -12,6 +12,7 @@ ALLOWED = {
     "firmware_sim": {TOP},
     "firmware_sim.control": {TOP, "firmware_sim.control"},
     "firmware_sim.nav": {TOP, "firmware_sim.nav"},
+    "firmware_sim.estimator": {TOP, "firmware_sim.estimator"},
     "firmware_sim.modes": {TOP, "firmware_sim.modes", "firmware_sim.nav", "firmware_sim.control"},
     "firmware_sim.commander": {TOP, "firmware_sim.commander", "firmware_sim.modes", "firmware_sim.nav",
                                "firmware_sim.control"},
@@ -33,7 +34,7 @@ ALLOWED = {
 # top-level modules that build on packages below them: the facade (everything), the
 # firmware's scheduler (the cascade it runs) and `python -m mavquad` (the command line)
 FACADE = "firmware_sim.autopilot"
-EXTRA = {"firmware_sim.firmware": {"firmware_sim.control"}, "mavquad.__main__": {"mavquad.cli"}}
+EXTRA = {"firmware_sim.firmware": {"firmware_sim.control", "firmware_sim.estimator"}, "mavquad.__main__": {"mavquad.cli"}}
 # what the MAVLink layer may take from the commander: its seam, api.py, and the parameter
 # names it aliases per profile
 MAVLINK_FROM_COMMANDER = {"firmware_sim.commander.api", "firmware_sim.commander.param_defs"}

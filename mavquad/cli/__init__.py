@@ -54,7 +54,11 @@ def main() -> None:
               help="full = eq. 36, simplified = eq. 39")
 @click.option("--speed", "speed_text", default="max", show_default=True, metavar="X|max",
               help="pace at X times real time, or as fast as possible")
-@click.option("--seed", type=int, default=0, show_default=True)
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+              help="ideal: the cascade flies on the true state (the paper's experiment); realistic: "
+                   "on the estimator's solution from noisy sensors, seeded by --seed (the estimator "
+                   "settles 3 s at the start point before the step)")
 @click.option("--log", "log_path", type=click.Path(dir_okay=False, writable=True), default=None,
               help="write the 100 Hz flight log here (CSV)")
 @click.option("--wind", "wind_text", default="0,0,0", show_default=True, metavar="N,E,D",
@@ -63,7 +67,7 @@ def main() -> None:
               help="drag K_D of eq. 13 [N s/m] (0 = the paper's simplified case)")
 @click.option("--turbulence", type=click.FloatRange(min=0.0, max=20.0), default=0.0, show_default=True,
               help="turbulence standard deviation [m/s], seeded by --seed")
-def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, wind_text,
+def sim(to_text, from_text, duration, gains, model, speed_text, seed, sensors, log_path, wind_text,
         drag_text, turbulence):
     """Fly a setpoint step headless and print per-axis step-response figures.
 
@@ -97,7 +101,8 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, 
     config = PlantConfig(model=model, wind_xyz_m_s=frames.paper_from_ned(*wind),
                          turbulence_sigma_m_s=turbulence)
     result = run_step(tuple(to[:3]), yaw, from_ned=tuple(start), duration_s=duration, gains=gains,
-                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config)
+                      model=model, speed=speed, seed=seed, airframe=airframe, plant_config=config,
+                      sensors=sensors)
     if log_path:
         import io
 
@@ -105,7 +110,7 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, log_path, 
         text = io.StringIO()
         result.log.write_csv(text)
         atomic_write(log_path, text.getvalue())     # a Ctrl-C mid-write leaves no torn CSV
-    click.echo(f"gains {gains}, model {model}, {duration:g} s from {start} to {to}")
+    click.echo(f"gains {gains}, model {model}, sensors {sensors}, {duration:g} s from {start} to {to}")
     click.echo(format_summary(result))
 
 

@@ -95,14 +95,19 @@ def _console_to_stderr(quiet: bool) -> None:
 @click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
               help="mission to load at start: QGC WPL 110 text, or a QGC .plan file (its mission, "
                    "geofence and rally points, as if uploaded)")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="seed of the plant's and the sensors' noise")
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="realistic", show_default=True,
+              help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL; "
+                   "ideal: the controllers fly on the true state (sets SIM_SENSORS)")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--quiet", is_flag=True,
               help="print only the start-up banner and errors, not the vehicle's events")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, sensors, log_dir, quiet,
+        stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -133,7 +138,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                               params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path)
+                              mission_path=mission_path, sensors=sensors)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():

@@ -18,6 +18,7 @@ from mavquad.host.scheduler import Scheduler
 from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one vehicle and a batch
 from mavquad.sim.vehicle import build_vehicle
 
+SETTLE_S = 3.0      # realistic sensors: hold the start point this long before the step
 DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
         ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
 
@@ -38,23 +39,35 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
              from_ned: tuple[float, float, float] = (0.0, 0.0, -10.0), duration_s: float = 5.0,
              gains: str = "tuned", model: str = "full", speed: float | None = None, seed: int = 0,
              airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
-             params_override: dict | None = None) -> StepResult:
-    """Fly the step; speed None = as fast as possible, else paced at speed x real time."""
+             params_override: dict | None = None, sensors: str = "ideal") -> StepResult:
+    """Fly the step; speed None = as fast as possible, else paced at speed x real time.
+    sensors "realistic": the cascade flies on the estimator, which first settles for
+    SETTLE_S holding the start point (the log's t = 0 is the step)."""
     x, y, z = frames.paper_from_ned(*to_ned)
     sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
-    vehicle = build_vehicle(FixedSetpoint(sp), preset=gains, model=model, airframe=airframe,
-                            seed=seed, plant_config=plant_config)
+    x0, y0, z0 = frames.paper_from_ned(*from_ned)
+    source = FixedSetpoint(PositionSetpoint(x_m=x0, y_m=y0, z_m=z0, psi_rad=0.0)
+                           if sensors == "realistic" else sp)
+    vehicle = build_vehicle(source, preset=gains, model=model, airframe=airframe,
+                            seed=seed, plant_config=plant_config, sensors=sensors)
     if params_override:
         vehicle.params.update(params_override)
-    x0, y0, z0 = frames.paper_from_ned(*from_ned)
     vehicle.plant.reset(hover_state(x0, y0, z0), on_ground=False)
+    t0_us = 0
+    if sensors == "realistic":
+        # the estimator aligns and starts using the GPS (about 1.1 s) before the step, as
+        # a pilot waits for it; the plant flies this part too
+        t0_us = int(SETTLE_S * 1e6)
+        while vehicle.t_us < t0_us:
+            vehicle.step()
+        source.setpoint = sp
     clock = LockstepClock() if speed is None else RealTimeClock(speed, period_us=vehicle.period_us)
     if speed is not None:
         prepare_realtime()
     log = FlightLog()
     sched = Scheduler(vehicle, clock)
-    sched.every(LOG_RATE_HZ, lambda t: log.record(t, vehicle))
-    end_us = int(round(duration_s * 1e6))
+    sched.every(LOG_RATE_HZ, lambda t: log.record(t - t0_us, vehicle))
+    end_us = t0_us + int(round(duration_s * 1e6))
     diverged = False
 
     def blown_up() -> bool:     # stop a run whose state left any sane range

@@ -14,6 +14,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.commander.commander import Commander, commander_tables
+from firmware_sim.estimator import ESTIMATOR_PARAMS
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.mavlink.profile_params import PROFILE_PARAMS
@@ -29,7 +30,8 @@ from mavquad.sim.plant import Plant, PlantConfig, hover_state
 from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
 from mavquad.io.tlog import TlogWriter, log_directory, tlog_path
-from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
+from mavquad.sim.sensors import SENSOR_MODES, SENSOR_PARAMS
+from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, build_sensors, cascade_params
 
 
 # PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m]
@@ -46,7 +48,8 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     """Every parameter table the vehicle has, at its defaults (tuned gains), with the
     profile's own inert parameters (mavlink/profile_params.py)."""
     store = cascade_params("tuned")
-    for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
+    for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS, SENSOR_PARAMS,
+                  ESTIMATOR_PARAMS,
                   PROFILE_PARAMS.get(profile, [])):
         store.add([d for d in table if d.name not in store])
     return store
@@ -55,7 +58,8 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
 class Session:
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop):
+                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop,
+                 sensors: str | None = None):
         """home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where
         QGC planned the take-off), else DEFAULT_HOME.  loop_cls: the loop that serves the
         links (host/lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
@@ -91,6 +95,11 @@ class Session:
                 raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
             except ValueError as e:
                 raise SessionError(f"--log {e}") from None
+        if sensors is not None:
+            if sensors not in SENSOR_MODES:
+                raise SessionError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {sensors!r}")
+            self.params.set("SIM_SENSORS", SENSOR_MODES.index(sensors))
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
@@ -107,7 +116,8 @@ class Session:
                                    save_params=self._save_params if params_path else None,
                                    load_params=self._load_params if params_path else None,
                                    log_files=LogDirSource(folder) if folder else None)
-        self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
+        self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot,
+                               sensors=self._sensors())
         self._land_at_home()
         self._init_mission(params_path, mission_path)
         self.console = Console(links, self.autopilot.commander)
@@ -143,10 +153,25 @@ class Session:
         except OSError as e:
             self.loop._report("mission save", e, None)
 
+    @property
+    def sensors(self) -> str:
+        """The sensors flown: "ideal" or "realistic" (SIM_SENSORS at start or the last reboot)."""
+        return SENSOR_MODES[int(self.params["SIM_SENSORS"])]
+
+    def _sensors(self):
+        """A fresh sensor suite for SIM_SENSORS (None: ideal), seeded from the run's seed."""
+        return build_sensors(self.params, self.sensors, self.seed, self.home)
+
     def _land_at_home(self) -> None:
-        """Landed, level, rotors stopped, at the origin (and the battery full again)."""
+        """Landed, level, rotors stopped, at the origin (and the battery full again).  At a
+        reboot the sensors start again too (SIM_SENSORS is read here) and the estimator
+        with them, as on a board that powers up."""
         self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
         self.battery.reset()
+        vehicle = getattr(self, "vehicle", None)
+        if vehicle is not None:
+            vehicle.sensors = self._sensors()
+            self.autopilot.firmware.estimator = None
 
     def _save_params(self) -> str | None:
         """PREFLIGHT_STORAGE save: write the --params file now."""
@@ -180,7 +205,7 @@ class Session:
             self.tlog.flush()
 
     def banner(self) -> list[str]:
-        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
+        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, sensors {self.sensors}, home "
                  f"{self.home[0]:.7f},{self.home[1]:.7f},{self.home[2]:g} m, speed {self.speed:g}x"]
         lines += [f"link {link.describe()}" for link in self.links]
         lines += self.warnings

@@ -22,23 +22,32 @@ from firmware_sim.rate_group import period_us, validate_rates
 from firmware_sim.types import SensorSample
 
 from mavquad.sim.plant import Plant, PlantConfig
+from mavquad.sim.sensors import SENSOR_MODES, SensorSuite, sensor_config_from_params
+from mavquad.sim.sensors.params import SENSOR_PARAMS
 
 DEFAULT_PHYSICS_HZ = 1000
+# where a vehicle built without a home is (PX4 SITL's Zurich home; mavquad run's default):
+# the GPS and the barometer need a place on Earth
+DEFAULT_ORIGIN = (47.397742, 8.545594, 488.0)
 BATTERY_PERIOD_US = 10_000   # the battery's state changes over minutes: update at 100 Hz
 
 
 class Vehicle:
     def __init__(self, params: ParamStore, plant: Plant, setpoint_source: SetpointSource | None = None,
                  physics_hz: int = DEFAULT_PHYSICS_HZ, battery=None, *,
-                 controller: FlightController | None = None):
+                 controller: FlightController | None = None, sensors: SensorSuite | None = None):
         """Without `controller`, a Firmware on `setpoint_source` is built (`firmware`);
         with one (e.g. firmware_sim.autopilot.Autopilot), it is stepped as it is and
-        `firmware` is None (reach the cascade through the controller)."""
+        `firmware` is None (reach the cascade through the controller).
+        sensors: None for ideal sensors (the sample carries the true state), else the
+        suite whose readings the sample carries (the firmware's estimator flies on them)."""
         validate_rates(physics_hz, params["ATT_RATE_HZ"], params["POS_RATE_HZ"])
         self.params = params
         self.plant = plant
+        self.sensors = sensors
         if controller is None:
-            self.firmware: Firmware | None = Firmware(params, setpoint_source)
+            origin = sensors.origin if sensors is not None else None
+            self.firmware: Firmware | None = Firmware(params, setpoint_source, origin=origin)
             controller = self.firmware
         elif setpoint_source is not None:
             raise ValueError("give a setpoint source or a controller, not both")
@@ -59,6 +68,11 @@ class Vehicle:
             volts, amps = self.battery.voltage_v, self.battery.current_a
         else:
             volts = amps = math.nan
+        sensors = self.sensors
+        if sensors is not None:
+            volts, amps = sensors.battery(volts, amps)
+            return SensorSample(self.t_us, None, self.plant.on_ground, volts, amps,
+                                sensors.read(self.t_us, self.plant))
         return SensorSample(self.t_us, self.plant.estimate(), self.plant.on_ground, volts, amps)
 
     def control(self) -> None:
@@ -98,9 +112,30 @@ def cascade_params(preset: str = "tuned") -> ParamStore:
 def build_vehicle(setpoint_source: SetpointSource | None, *, preset: str = "tuned",
                   model: str = "full", airframe: Airframe = TABLE_3_1, seed: int = 0,
                   physics_hz: int = DEFAULT_PHYSICS_HZ, plant_config: PlantConfig | None = None,
-                  params: ParamStore | None = None) -> Vehicle:
-    """Firmware + plant; the plant's airframe may differ from the firmware's belief."""
+                  params: ParamStore | None = None, sensors: str = "ideal",
+                  origin: tuple[float, float, float] = DEFAULT_ORIGIN) -> Vehicle:
+    """Firmware + plant; the plant's airframe may differ from the firmware's belief.
+    sensors: "ideal" (the cascade flies on the true state) or "realistic" (the sensor
+    models at their SIM_* defaults or `params`' values, seeded by `seed`, and the firmware's
+    estimator)."""
     params = params if params is not None else cascade_params(preset)
     config = plant_config if plant_config is not None else PlantConfig(model=model)
     plant = Plant(airframe, config, np.random.default_rng(seed))
-    return Vehicle(params, plant, setpoint_source, physics_hz)
+    suite = build_sensors(params, sensors, seed, origin, physics_hz)
+    return Vehicle(params, plant, setpoint_source, physics_hz, sensors=suite)
+
+
+def build_sensors(params: ParamStore, mode: str, seed: int, origin, physics_hz: int = DEFAULT_PHYSICS_HZ
+                  ) -> SensorSuite | None:
+    """The sensor suite of a mode ("ideal": None), its SIM_* parameters added to `params`
+    if missing and bound (a change applies at once)."""
+    if mode not in SENSOR_MODES:
+        raise ValueError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {mode!r}")
+    if "SIM_SENSORS" not in params:
+        params.add(SENSOR_PARAMS)
+    if mode == "ideal":
+        return None
+    suite = SensorSuite(sensor_config_from_params(params, physics_hz), seed, origin)
+    params.subscribe(lambda name, _v: suite.configure(sensor_config_from_params(params, physics_hz))
+                     if name.startswith("SIM_") else None)
+    return suite

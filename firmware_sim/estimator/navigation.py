@@ -1,0 +1,125 @@
+"""Position and velocity from the accelerometer, GPS and barometer: one linear Kalman
+filter per ground axis with the state [position, velocity, accelerometer bias]:
+
+    p' = v,   v' = a_meas - b + w_a,   b' = w_b          (paper ground frame, a_meas = R f - g)
+
+The state is predicted at every IMU reading; the covariance only when a measurement
+arrives, in one step over the time since its last prediction with the exact discrete
+F(dt) and Q(dt) of this linear model (so the cost is per measurement, not per reading):
+
+    F = [[1, dt, -dt^2/2], [0, 1, -dt], [0, 0, 1]]
+    Q = qa [[dt^3/3, dt^2/2, 0], [dt^2/2, dt, 0], [0, 0, 0]]
+      + qb [[dt^5/20, dt^4/8, -dt^3/6], [dt^4/8, dt^3/3, -dt^2/2], [-dt^3/6, -dt^2/2, dt]]
+
+Measurements are scalar (position or velocity of one axis), fused one after the other.
+North and west see the same measurements at the same times with the same noise, so they
+share one covariance (and gain); up has its own.  A GPS fix is valid `delay` before it
+arrives: its innovation is taken against the estimate of that time (a short history) and
+the correction applied to the current state, as ArduPilot's pre-EKF AP_InertialNav did.
+Each innovation is gated at 5 sigma and its test ratio innov^2 / (25 S) kept for the
+status (EKF_STATUS_REPORT / ESTIMATOR_STATUS report the same ratios).
+"""
+from __future__ import annotations
+
+from collections import deque
+
+GATE_SIGMA = 5.0
+HISTORY = 400              # IMU readings kept for delayed fusion (1 s at 400 Hz)
+
+
+class Covariance:
+    """P of [p, v, b] for one axis (or two that share it)."""
+
+    def __init__(self, p_var: float, v_var: float, b_var: float):
+        self.P = [[p_var, 0.0, 0.0], [0.0, v_var, 0.0], [0.0, 0.0, b_var]]
+
+    def predict(self, dt: float, qa: float, qb: float) -> None:
+        if dt <= 0.0:
+            return
+        P = self.P
+        h = -0.5 * dt * dt
+        F = ((1.0, dt, h), (0.0, 1.0, -dt), (0.0, 0.0, 1.0))
+        FP = [[sum(F[i][k] * P[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+        N = [[sum(FP[i][k] * F[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
+        d2 = dt * dt
+        d3, d4, d5 = d2 * dt, d2 * d2, d2 * d2 * dt
+        Q = ((qa * d3 / 3 + qb * d5 / 20, qa * d2 / 2 + qb * d4 / 8, -qb * d3 / 6),
+             (qa * d2 / 2 + qb * d4 / 8, qa * dt + qb * d3 / 3, -qb * d2 / 2),
+             (-qb * d3 / 6, -qb * d2 / 2, qb * dt))
+        self.P = [[N[i][j] + Q[i][j] for j in range(3)] for i in range(3)]
+
+    def innovation_var(self, i: int, r: float) -> float:
+        return self.P[i][i] + r
+
+    def update(self, i: int, r: float) -> tuple[float, float, float]:
+        """Fuse a measurement of state i with noise variance r: the gain K (3)."""
+        P = self.P
+        s = P[i][i] + r
+        K = (P[0][i] / s, P[1][i] / s, P[2][i] / s)
+        row = list(P[i])
+        self.P = [[P[a][b] - K[a] * row[b] for b in range(3)] for a in range(3)]
+        return K
+
+
+class Navigation:
+    """The three axes: state lists x[axis] = [p, v, b] [m, m/s, m/s^2; paper ground frame]."""
+
+    def __init__(self, pos, vel, p_var: float, v_var: float, b_var: float):
+        self.x = [[pos[i], vel[i], 0.0] for i in range(3)]
+        self.P_h = Covariance(p_var, v_var, b_var)
+        self.P_v = Covariance(p_var, v_var, b_var)
+        self.t_cov_us: int | None = None
+        self.history: deque = deque(maxlen=HISTORY)
+
+    def predict(self, t_us: int, acc, dt: float) -> None:
+        """One IMU reading: acc = R f - g [m/s^2; ground frame] over dt."""
+        h = 0.5 * dt * dt
+        for i in range(3):
+            s = self.x[i]
+            a = acc[i] - s[2]
+            s[0] += s[1] * dt + a * h
+            s[1] += a * dt
+        x = self.x
+        self.history.append((t_us, x[0][0], x[1][0], x[2][0], x[0][1], x[1][1], x[2][1]))
+
+    def past(self, t_us: int) -> tuple:
+        """(t, px, py, pz, vx, vy, vz) of the newest stored reading at or before t_us
+        (the oldest kept if t_us is older still)."""
+        h = self.history
+        for k in range(len(h) - 1, -1, -1):
+            if h[k][0] <= t_us:
+                return h[k]
+        return h[0] if h else (t_us, *(s[0] for s in self.x), *(s[1] for s in self.x))
+
+    def predict_covariance(self, t_us: int, qa: float, qb: float) -> None:
+        if self.t_cov_us is not None:
+            dt = (t_us - self.t_cov_us) * 1e-6
+            self.P_h.predict(dt, qa, qb)
+            self.P_v.predict(dt, qa, qb)
+        self.t_cov_us = t_us
+
+    def fuse(self, axes, i: int, innovations, r: float, cov: Covariance) -> float:
+        """Fuse one kind of measurement (i: 0 position, 1 velocity) on `axes` (sharing
+        `cov`) with their innovations; returns the largest test ratio (> 1: rejected, nothing
+        fused)."""
+        s = cov.innovation_var(i, r)
+        gate = GATE_SIGMA * GATE_SIGMA * s
+        ratio = max(inn * inn / gate for inn in innovations)
+        if ratio > 1.0:
+            return ratio
+        K = cov.update(i, r)
+        for axis, inn in zip(axes, innovations):
+            st = self.x[axis]
+            st[0] += K[0] * inn
+            st[1] += K[1] * inn
+            st[2] += K[2] * inn
+        return ratio
+
+    def reset_horizontal(self, pos_xy, vel_xy, p_var: float, v_var: float) -> None:
+        """Jump to a measurement (the first fix, or one after a long loss): the covariance
+        starts again from the measurement's; the accelerometer bias is kept."""
+        for i in (0, 1):
+            self.x[i][0], self.x[i][1] = pos_xy[i], vel_xy[i]
+        b_var = self.P_h.P[2][2]
+        self.P_h = Covariance(p_var, v_var, b_var)
+        self.history.clear()

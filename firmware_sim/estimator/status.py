@@ -1,0 +1,31 @@
+"""What the estimator says about itself, for the arming checks and the telemetry."""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+
+class EstimatorStatus(NamedTuple):
+    aligned: bool               # attitude initialised from accelerometer and magnetometer
+    attitude_ok: bool           # aligned and settled
+    velocity_horiz_ok: bool
+    velocity_vert_ok: bool
+    pos_horiz_ok: bool          # fusing GPS (absolute horizontal position)
+    pos_vert_ok: bool           # fusing a height (barometer or GPS)
+    gps_checks_ok: bool         # the GPS passes the pre-use checks now (PRED_POS_HORIZ_ABS)
+    const_pos_mode: bool        # no horizontal aiding: the position is held (fake fusion)
+    vel_ratio: float            # innovation test ratios, sqrt(innov^2 / (gate^2 S)): < 1 passes
+    pos_ratio: float
+    hgt_ratio: float
+    mag_ratio: float
+    pos_horiz_accuracy_m: float # 1-sigma from the covariance
+    pos_vert_accuracy_m: float
+    gyro_ok: bool               # each sensor's data arrives (SYS_STATUS health)
+    accel_ok: bool
+    mag_ok: bool
+    baro_ok: bool
+    gps_ok: bool                # fresh 3D fix and used by the estimator
+
+
+NOT_STARTED = EstimatorStatus(False, False, False, False, False, False, False, True,
+                              0.0, 0.0, 0.0, 0.0, float("inf"), float("inf"),
+                              False, False, False, False, False)

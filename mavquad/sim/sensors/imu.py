@@ -1,0 +1,105 @@
+"""The IMU: gyro and accelerometer [paper body frame FLU].
+
+A reading is what an IMU driver hands the autopilot: the mean of the sensor's samples over
+the interval since the previous reading (PX4's sensor_imu integrates delta angles and
+delta velocities the same way).  Per axis, for an interval dt:
+
+    gyro  = (1 + scale) w_true + b_g + n,   n ~ N(0, (N_g^2 / dt)),   b_g += q_g sqrt(dt) N(0, 1)
+    accel = (1 + scale) f_true + b_a + n,   n ~ N(0, (N_a^2 / dt)),   b_a += q_a sqrt(dt) N(0, 1)
+
+clipped to the range.  N is the noise density (SIM_GYR1_RND / sqrt(physics rate): read at
+every physics tick the noise is SIM_GYR1_RND itself; read at 400 Hz it is the noise of the
+mean of 2.5 samples), q the bias random walk; the bias starts at a seeded turn-on value
+plus the fixed SIM_ACC1_BIAS.  This is exact in distribution for white noise and a random
+walk, and costs one set of draws per reading rather than per physics tick.
+
+True rates are the plant's body rates at the reading; the true specific force is the mean
+acceleration over the interval (the velocity difference, as a delta-velocity IMU measures
+it) minus gravity, rotated into the body at the reading's attitude.
+"""
+from __future__ import annotations
+
+import math
+
+from firmware_sim import frames
+from firmware_sim.airframe import GRAVITY_M_S2
+from firmware_sim.types import ImuReading
+
+from mavquad.sim.sensors.noise import FaultField, NormalStream, body_from_ground
+from mavquad.sim.sensors.params import SensorConfig
+
+NAN = math.nan
+IMU_TEMPERATURE_C = 25.0          # SIM_TEMP_START's default; no thermal model
+
+
+class Imu:
+    gyro_fault = FaultField()
+    accel_fault = FaultField()
+
+    def __init__(self, config: SensorConfig, normal: NormalStream):
+        self.config = config
+        self._n = normal
+        n = normal.next
+        sd = config.gyro_bias_sd_rad_s
+        self.gyro_bias = [sd * n(), sd * n(), sd * n()]
+        sd = config.acc_bias_sd_m_s2
+        self._acc_turn_on = [sd * n(), sd * n(), sd * n()]
+        self.acc_bias = list(self._acc_turn_on)
+        self._t_prev_us: int | None = None
+        self._v_prev = None
+        self.last: ImuReading | None = None
+
+    @property
+    def accel_bias_flu(self) -> tuple[float, float, float]:
+        """The accelerometer's bias now, fixed part included [m/s^2; FLU]."""
+        fx, fy, fz = frames.paper_body_from_frd(*self.config.acc_bias_frd_m_s2)
+        b = self.acc_bias
+        return (b[0] + fx, b[1] + fy, b[2] + fz)
+
+    def read(self, t_us: int, state) -> ImuReading | None:
+        """The reading at t_us from the plant state (12 elements, paper frame)."""
+        c = self.config
+        if self._t_prev_us is None:
+            dt = 1.0 / c.physics_hz
+            vel = (state[3], state[4], state[5])
+            a = (0.0, 0.0, 0.0)
+        else:
+            dt = (t_us - self._t_prev_us) * 1e-6
+            if dt <= 0.0:
+                return self.last
+            vel = (state[3], state[4], state[5])
+            v0 = self._v_prev
+            a = ((vel[0] - v0[0]) / dt, (vel[1] - v0[1]) / dt, (vel[2] - v0[2]) / dt)
+        self._t_prev_us, self._v_prev = t_us, vel
+        n = self._n.next
+        sqdt = math.sqrt(dt)
+        # bias random walks over the interval
+        kg, ka = c.gyro_bias_rw * sqdt, c.acc_bias_rw * sqdt
+        bg, ba = self.gyro_bias, self.acc_bias
+        for i in range(3):
+            bg[i] += kg * n()
+            ba[i] += ka * n()
+        sg, sa = c.gyro_density / sqdt, c.acc_density / sqdt
+        gs, gmax = 1.0 + c.gyro_scale, c.gyro_max_rad_s
+        if self.gyro_fault == "off":
+            gx = gy = gz = NAN
+        else:
+            gx = _clip(gs * state[9] + bg[0] + sg * n(), gmax)
+            gy = _clip(gs * state[10] + bg[1] + sg * n(), gmax)
+            gz = _clip(gs * state[11] + bg[2] + sg * n(), gmax)
+        if self.accel_fault == "off":
+            ax = ay = az = NAN
+        else:
+            fx, fy, fz = body_from_ground(state[6], state[7], state[8],
+                                          (a[0], a[1], a[2] + GRAVITY_M_S2))
+            bx, by, bz = self.accel_bias_flu
+            s, amax = 1.0 + c.acc_scale, c.acc_max_m_s2
+            ax = _clip(s * fx + bx + sa * n(), amax)
+            ay = _clip(s * fy + by + sa * n(), amax)
+            az = _clip(s * fz + bz + sa * n(), amax)
+        self.last = ImuReading(gx, gy, gz, ax, ay, az, dt, IMU_TEMPERATURE_C)
+        return self.last
+
+
+def _clip(v: float, limit: float) -> float:
+    return limit if v > limit else (-limit if v < -limit else v)

@@ -1,0 +1,73 @@
+"""What every sensor model shares: seeded Gaussian draws in blocks, and the fault field.
+
+Draws come from one numpy Generator per sensor suite, taken a block at a time as Python
+floats (numpy per call costs more than the model's arithmetic), so a seed gives the same
+readings whatever the host's rates.
+
+Each model has a `fault` (the hook for failure injection, issue 11 part 3): "ok" and "off"
+(the sensor sends nothing) are wired; the other PX4 failure types
+(MAV_CMD_INJECT_FAILURE's FAILURE_TYPE: stuck, garbage, wrong, slow, delayed,
+intermittent) are known names that are refused until a model implements them.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FAULTS_WIRED = ("ok", "off")
+FAULTS_KNOWN = ("ok", "off", "stuck", "garbage", "wrong", "slow", "delayed", "intermittent")
+_BLOCK = 4096
+
+
+class NormalStream:
+    """Standard normal draws from `rng`, one float at a time."""
+
+    def __init__(self, rng: np.random.Generator):
+        self._rng = rng
+        self._buf: list[float] = []
+        self._i = 0
+
+    def next(self) -> float:
+        if self._i >= len(self._buf):
+            self._buf = self._rng.standard_normal(_BLOCK).tolist()
+            self._i = 0
+        v = self._buf[self._i]
+        self._i += 1
+        return v
+
+
+def check_fault(name: str) -> str:
+    """The fault name if this version models it; else ValueError saying why."""
+    if name in FAULTS_WIRED:
+        return name
+    if name in FAULTS_KNOWN:
+        raise ValueError(f"sensor fault {name!r} is not modelled yet (only {', '.join(FAULTS_WIRED)})")
+    raise ValueError(f"unknown sensor fault {name!r}; known: {', '.join(FAULTS_KNOWN)}")
+
+
+class FaultField:
+    """A `fault` attribute that accepts only modelled faults."""
+
+    def __set_name__(self, owner, name):
+        self._slot = "_" + name
+
+    def __get__(self, obj, objtype=None):
+        return self if obj is None else getattr(obj, self._slot, "ok")
+
+    def __set__(self, obj, value):
+        setattr(obj, self._slot, check_fault(value))
+
+
+def body_from_ground(phi: float, theta: float, psi: float, v) -> tuple[float, float, float]:
+    """R^T v: a ground vector in the body frame, R = C_b^g of eq. 7 (Z-Y-X; the rows of
+    NOTES erratum 4) [paper frames]."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    x, y, z = v
+    # columns of R are the body axes in the ground frame; R^T v projects v on them
+    bx = ct * cp * x + ct * sp * y - st * z
+    by = (st * sf * cp - cf * sp) * x + (st * sf * sp + cf * cp) * y + sf * ct * z
+    bz = (st * cf * cp + sf * sp) * x + (st * cf * sp - sf * cp) * y + cf * ct * z
+    return bx, by, bz
