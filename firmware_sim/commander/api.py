@@ -70,6 +70,11 @@ class VehicleStatus(NamedTuple):
     # GUIDED flying to a target a command gave (DO_REPOSITION, a take-off's end), not a
     # setpoint stream: PX4 shows that as Hold, not Offboard (identity.py)
     guided_commanded: bool = False
+    # realistic sensors (issue 11): the estimator's status (firmware_sim.estimator
+    # EstimatorStatus) and the last sample's raw readings (firmware_sim.types RawSensors);
+    # None with ideal sensors (every estimate is the truth: valid, healthy)
+    estimator: object | None = None
+    sensors: object | None = None
 
 
 class LeadReport(NamedTuple):

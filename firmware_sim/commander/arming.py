@@ -18,12 +18,31 @@ from firmware_sim.modes.pilot import pilot_climb
 from firmware_sim.types import Reason
 
 
+def estimator_reason(est, mode: Mode) -> Reason | None:
+    """The estimator's part of the checks (realistic sensors; `est` an EstimatorStatus):
+    no arming before the attitude has settled (ArduCopter AP_Arming_Copter
+    mandatory_gps_checks -> "AHRS: EKF3 still initialising"; PX4 estimatorCheck.cpp
+    "ekf2 missing data"), nor, in a mode that flies the position controller (ArduCopter's
+    Mode::requires_GPS), before the GPS is used ("Need Position Estimate"; PX4 "Estimator
+    not using GPS")."""
+    if not est.attitude_ok:
+        return Reason("estimator still initialising", "ekf_init")
+    if mode.requires_position and not est.pos_horiz_ok:
+        return Reason("need a position estimate (estimator not using GPS)", "ekf_no_gps")
+    return None
+
+
 def prearm_reason(ctx: ModeContext, mode: Mode, fence: FenceMonitor,
-                  extra: Iterable[Callable[[], str | None]] = ()) -> str | None:
-    """Why arming in `mode` would be refused now, or None."""
+                  extra: Iterable[Callable[[], str | None]] = (), estimator=None) -> str | None:
+    """Why arming in `mode` would be refused now, or None.  estimator: the estimator's
+    EstimatorStatus with realistic sensors, None with ideal ones."""
     p, s = ctx.params, ctx.sample
     if s is None:
         return Reason("no sensor data yet", "no_data")
+    if estimator is not None:
+        reason = estimator_reason(estimator, mode)
+        if reason:
+            return reason
     e = s.estimate
     if not all(math.isfinite(v) for v in e):
         return Reason("navigation solution not valid", "no_position")

@@ -264,7 +264,9 @@ class Commander:
     # --- arming ---------------------------------------------------------------------
     def prearm_reason(self) -> str | None:
         """Why arming would be refused now, or None (also SYS_STATUS's PREARM_CHECK bit)."""
-        return prearm_reason(self.ctx, self.arbiter.active, self.fence_monitor, self._prearm_hooks)
+        fw = self.firmware
+        est = fw.estimator_status(self.ctx.t_us) if fw is not None else None
+        return prearm_reason(self.ctx, self.arbiter.active, self.fence_monitor, self._prearm_hooks, est)
 
     def arm(self, force: bool = False) -> str | None:
         ctx = self.ctx

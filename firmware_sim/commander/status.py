@@ -102,4 +102,6 @@ def vehicle_status(c) -> VehicleStatus:
         origin_lat_deg=c.origin[0], origin_lon_deg=c.origin[1], origin_alt_m=c.origin[2],
         home_ned_m=frames.ned_from_paper(*ctx.home_pos),
         guided_commanded=(mode.name == "GUIDED" and c.modes["GUIDED"].commanded(ctx)),
+        estimator=fw.estimator_status(ctx.t_us) if fw is not None else None,
+        sensors=s.raw if s is not None else None,
         **c.fence_monitor.telemetry())

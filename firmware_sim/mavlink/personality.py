@@ -64,6 +64,17 @@ _ARDU_WORDS = {
     "leaning": "Leaning",
     "throttle": "Throttle too high",
     "battery": "Battery 1 below minimum arming voltage",
+    # the estimator (commander/arming.py estimator_reason): AP_Arming_Copter
+    # mandatory_gps_checks "AHRS: %s" with EKF3's prearm_fail_string at start
+    # (AP_NavEKF3_core.cpp InitialiseVariables), and "Need Position Estimate"
+    "ekf_init": "AHRS: EKF3 still initialising",
+    "ekf_no_gps": "Need Position Estimate",
+}
+# PX4's words for the estimator's refusals: the health check's own text
+# (HealthAndArmingChecks/checks/estimatorCheck.cpp mavlink_log_critical), sent as it is
+_PX4_TEXTS = {
+    "ekf_init": "Preflight Fail: ekf2 missing data",
+    "ekf_no_gps": "Preflight Fail: Estimator not using GPS",
 }
 
 
@@ -102,6 +113,9 @@ class Personality:
         words = self._words(reason)
         if self.ardupilot:
             return Refusal(M.MAV_RESULT_FAILED, f"Arm: {words}", SEVERITY_CRITICAL)
+        text = _PX4_TEXTS.get(getattr(reason, "key", None))
+        if text:
+            return Refusal(M.MAV_RESULT_TEMPORARILY_REJECTED, text, SEVERITY_CRITICAL)
         return Refusal(M.MAV_RESULT_TEMPORARILY_REJECTED, f"Arming denied: {words}", SEVERITY_CRITICAL)
 
     def prearm_report(self, reason: str) -> str:

@@ -67,6 +67,13 @@ STREAMS: tuple[StreamDef, ...] = (
               "SR_POS_TARGET", 2.0, _DS.MAV_DATA_STREAM_RAW_CONTROLLER),
     StreamDef("HIGHRES_IMU", mavlink.MAVLINK_MSG_ID_HIGHRES_IMU, "SR_HIGHRES_IMU", 2.0,
               _DS.MAV_DATA_STREAM_RAW_SENSORS),
+    # ArduPilot's RAW_SENSORS group (GCS_Common.cpp STREAM_RAW_SENSORS: RAW_IMU,
+    # SCALED_PRESSURE); PX4 sends SCALED_IMU / SCALED_PRESSURE when asked
+    StreamDef("RAW_IMU", mavlink.MAVLINK_MSG_ID_RAW_IMU, "SR_RAW_IMU", 2.0,
+              _DS.MAV_DATA_STREAM_RAW_SENSORS, ("ardupilot",)),
+    StreamDef("SCALED_PRESSURE", mavlink.MAVLINK_MSG_ID_SCALED_PRESSURE, "SR_SCALED_PRESS", 2.0,
+              _DS.MAV_DATA_STREAM_RAW_SENSORS, ("ardupilot",), ("px4",)),
+    StreamDef("SCALED_IMU", mavlink.MAVLINK_MSG_ID_SCALED_IMU, "SR_SCALED_IMU", 2.0, None, (), BOTH),
     StreamDef("CURRENT_MODE", mavlink.MAVLINK_MSG_ID_CURRENT_MODE, "SR_CURRENT_MODE", 0.5, None),
     # the estimator's health, each sent by its own profile only: ArduPilot streams
     # EKF_STATUS_REPORT in EXTRA3, PX4 ESTIMATOR_STATUS in its default set

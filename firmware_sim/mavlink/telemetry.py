@@ -15,7 +15,9 @@ import math
 from pymavlink.dialects.v20 import all as mavlink
 from pymavlink.rotmat import Matrix3, Vector3
 
-from firmware_sim import frames
+from typing import NamedTuple
+
+from firmware_sim import atmosphere, frames
 from firmware_sim.commander.api import VehicleStatus
 
 GRAVITY_M_S2 = 9.80665
@@ -47,7 +49,7 @@ FLOAT32_MAX = 3.4028234663852886e38
 
 _NOT_FLOAT = {"t_us", "armed", "mode", "landed", "in_takeoff", "in_landing", "battery_remaining_pct",
               "fence_present", "fence_enabled", "fence_report_only", "fence_breaches",
-              "fence_breach_count", "fence_breach_time_us", "guided_commanded"}
+              "fence_breach_count", "fence_breach_time_us", "guided_commanded", "estimator", "sensors"}
 _VECTORS = {"pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2", "rate_frd_rad_s", "motor_w_rad_s",
             "pos_sp_ned_m", "vel_sp_ned_m_s", "att_sp_rpy_rad", "home_ned_m"}
 _FLOAT_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f not in _NOT_FLOAT | _VECTORS)
@@ -124,11 +126,30 @@ def isa_pressure_hpa(alt_m: float) -> float:
 
 # --- builders --------------------------------------------------------------------------
 
+def sensor_health(s: VehicleStatus) -> int:
+    """SYS_STATUS health bits of the sensors and the AHRS: each one's data arrives (and
+    the GPS is used: a client that arms on the bit, as MAVSDK's health does, is then not
+    refused), from the estimator's status; all healthy with ideal sensors."""
+    e = s.estimator
+    if e is None:
+        return SENSORS
+    failed = 0
+    for ok, bit in ((e.gyro_ok, mavlink.MAV_SYS_STATUS_SENSOR_3D_GYRO),
+                    (e.accel_ok, mavlink.MAV_SYS_STATUS_SENSOR_3D_ACCEL),
+                    (e.mag_ok, mavlink.MAV_SYS_STATUS_SENSOR_3D_MAG),
+                    (e.baro_ok, mavlink.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE),
+                    (e.gps_ok, mavlink.MAV_SYS_STATUS_SENSOR_GPS),
+                    (e.attitude_ok, mavlink.MAV_SYS_STATUS_AHRS)):
+        if not ok:
+            failed |= bit
+    return SENSORS & ~failed
+
+
 def sys_status(s: VehicleStatus, prearm_ok: bool, drop_rate_cpct: int, errors_comm: int):
     present = GEOFENCE if s.fence_present else 0
     enabled = present if (s.fence_enabled and not s.fence_report_only) else 0
     fence_ok = 0 if (present and s.fence_enabled and s.fence_breaches) else GEOFENCE
-    health = SENSORS | fence_ok | (PREARM if prearm_ok else 0)
+    health = sensor_health(s) | fence_ok | (PREARM if prearm_ok else 0)
     return mavlink.MAVLink_sys_status_message(
         SENSORS | PREARM | present, SENSORS | PREARM | enabled, health, 0,
         _int(s.battery_v * 1000.0, 0, UINT16_MAX - 1, UINT16_MAX),
@@ -162,6 +183,11 @@ def global_position_int(s: VehicleStatus):
 
 
 def gps_raw_int(s: VehicleStatus):
+    """The receiver's own solution with realistic sensors (fix type, satellites, DOPs and
+    accuracies as it reports them: NO_GPS while it sends nothing); with ideal ones a 3D
+    fix at the true position."""
+    if s.sensors is not None:
+        return _gps_raw_from_fix(s.t_us, s.sensors.gps)
     lat, lon, alt = global_position(s)
     vn, ve, _ = s.vel_ned_m_s
     speed = math.hypot(vn, ve)
@@ -170,6 +196,21 @@ def gps_raw_int(s: VehicleStatus):
         s.t_us, mavlink.GPS_FIX_TYPE_3D_FIX, _i32(lat * 1e7), _i32(lon * 1e7), _i32(alt * 1000.0),
         GPS_HDOP_X100, GPS_HDOP_X100, _int(speed * 100.0, 0, UINT16_MAX - 1, UINT16_MAX), cog,
         GPS_SATELLITES)
+
+
+def _gps_raw_from_fix(t_us: int, fix):
+    if fix is None:
+        return mavlink.MAVLink_gps_raw_int_message(t_us, mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                                                   UINT16_MAX, UINT16_MAX, UINT16_MAX, UINT16_MAX, 0)
+    speed = math.hypot(fix.vn_m_s, fix.ve_m_s)
+    cog = _cdeg_heading(math.atan2(fix.ve_m_s, fix.vn_m_s)) if speed > 0.2 else UINT16_MAX
+    u32 = 0xFFFFFFFF
+    return mavlink.MAVLink_gps_raw_int_message(
+        t_us, fix.fix_type, _i32(fix.lat_deg * 1e7), _i32(fix.lon_deg * 1e7), _i32(fix.alt_m * 1000.0),
+        _int(fix.hdop * 100.0, 0, UINT16_MAX - 1, UINT16_MAX), _int(fix.vdop * 100.0, 0, UINT16_MAX - 1, UINT16_MAX),
+        _int(speed * 100.0, 0, UINT16_MAX - 1, UINT16_MAX), cog, min(255, fix.satellites), 0,
+        _int(fix.h_acc_m * 1000.0, 0, u32, 0), _int(fix.v_acc_m * 1000.0, 0, u32, 0),
+        _int(fix.s_acc_m_s * 1000.0, 0, u32, 0), 0, 0)
 
 
 def vfr_hud(s: VehicleStatus):
@@ -253,15 +294,86 @@ def position_target_local_ned(s: VehicleStatus):
         boot_ms(s.t_us), mavlink.MAV_FRAME_LOCAL_NED, mask, *values, nan, nan, nan, s.yaw_sp_rad, nan)
 
 
+class ImuView(NamedTuple):
+    """What the IMU messages say [FRD; m/s^2, rad/s, gauss, hPa, deg C, m AMSL]; None: no data."""
+    acc: tuple | None
+    gyro: tuple | None
+    mag: tuple | None
+    pressure_hpa: float | None
+    temperature_c: float
+    pressure_alt_m: float | None
+
+
+def imu_view(s: VehicleStatus) -> ImuView:
+    """With realistic sensors the last readings (a new IMU sample at every control tick,
+    so every message carries a fresh one); with ideal sensors what a perfect IMU would read
+    of the estimate: specific force and rates in FRD, the field of EARTH_FIELD_NED_GAUSS."""
+    raw = s.sensors
+    if raw is None:
+        an, ae, ad = s.acc_ned_m_s2
+        acc = ned_to_frd((an, ae, ad - GRAVITY_M_S2), s.roll_rad, s.pitch_rad, s.yaw_rad)
+        mag = ned_to_frd(EARTH_FIELD_NED_GAUSS, s.roll_rad, s.pitch_rad, s.yaw_rad)
+        _, _, alt = global_position(s)
+        return ImuView(acc, s.rate_frd_rad_s, mag, isa_pressure_hpa(alt), 20.0, alt)
+    imu, baro, mag = raw.imu, raw.baro, raw.mag
+    acc = gyro = None
+    temp = 20.0
+    if imu is not None:
+        temp = imu.temperature_c
+        if math.isfinite(imu.ax_m_s2):
+            acc = frames.frd_from_paper_body(imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2)
+        if math.isfinite(imu.gx_rad_s):
+            gyro = frames.frd_from_paper_body(imu.gx_rad_s, imu.gy_rad_s, imu.gz_rad_s)
+    field = frames.frd_from_paper_body(mag.x_gauss, mag.y_gauss, mag.z_gauss) if mag is not None else None
+    if baro is not None:
+        return ImuView(acc, gyro, field, baro.pressure_pa / 100.0, temp, atmosphere.altitude_m(baro.pressure_pa))
+    return ImuView(acc, gyro, field, None, temp, None)
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
 def highres_imu(s: VehicleStatus):
-    """IMU as a flight controller would read it: specific force and rates in FRD."""
-    an, ae, ad = s.acc_ned_m_s2
-    acc = ned_to_frd((an, ae, ad - GRAVITY_M_S2), s.roll_rad, s.pitch_rad, s.yaw_rad)
-    mag = ned_to_frd(EARTH_FIELD_NED_GAUSS, s.roll_rad, s.pitch_rad, s.yaw_rad)
-    _, _, alt = global_position(s)
-    pressure = isa_pressure_hpa(alt)
+    """IMU as a flight controller reads it: specific force and rates in FRD, the field,
+    the static pressure; fields_updated has a bit for each part that has data."""
+    v = imu_view(s)
+    bits = (0x7 if v.acc else 0) | (0x38 if v.gyro else 0) | (0x1C0 if v.mag else 0)
+    bits |= (0x200 | 0x800) if v.pressure_hpa is not None else 0
+    bits |= 0x1000
     return mavlink.MAVLink_highres_imu_message(
-        s.t_us, *acc, *s.rate_frd_rad_s, *mag, pressure, 0.0, alt, 20.0, 0x1FFF)
+        s.t_us, *(v.acc or _ZERO3), *(v.gyro or _ZERO3), *(v.mag or _ZERO3),
+        v.pressure_hpa or 0.0, 0.0, v.pressure_alt_m if v.pressure_alt_m is not None else 0.0,
+        v.temperature_c, bits)
+
+
+def _milli(vec, scale: float) -> list[int]:
+    return [_i16(x * scale) for x in (vec or _ZERO3)]
+
+
+def raw_imu(s: VehicleStatus):
+    """ArduPilot's RAW_IMU (GCS_Common.cpp send_raw_imu): accelerations in mG, rates in
+    mrad/s, field in mGauss, temperature in cdegC."""
+    v = imu_view(s)
+    return mavlink.MAVLink_raw_imu_message(
+        s.t_us, *_milli(v.acc, 1000.0 / GRAVITY_M_S2), *_milli(v.gyro, 1000.0), *_milli(v.mag, 1000.0),
+        0, _i16(v.temperature_c * 100.0))
+
+
+def scaled_imu(s: VehicleStatus):
+    """SCALED_IMU: as RAW_IMU, with time_boot_ms."""
+    v = imu_view(s)
+    return mavlink.MAVLink_scaled_imu_message(
+        boot_ms(s.t_us), *_milli(v.acc, 1000.0 / GRAVITY_M_S2), *_milli(v.gyro, 1000.0),
+        *_milli(v.mag, 1000.0), _i16(v.temperature_c * 100.0))
+
+
+def scaled_pressure(s: VehicleStatus):
+    """SCALED_PRESSURE from the barometer (None while it sends nothing)."""
+    v = imu_view(s)
+    if v.pressure_hpa is None:
+        return None
+    return mavlink.MAVLink_scaled_pressure_message(boot_ms(s.t_us), v.pressure_hpa, 0.0,
+                                                   _i16(v.temperature_c * 100.0), 0)
 
 
 def fence_status(s: VehicleStatus):
@@ -308,8 +420,37 @@ def estimate_flags(s: VehicleStatus) -> int:
     return flags
 
 
+def estimator_flags(e) -> int:
+    """EKF_STATUS_FLAGS of an EstimatorStatus (the estimator's own account): what is
+    usable now; CONST_POS_MODE while the horizontal position is held without GPS and
+    UNINITIALIZED before the alignment, as EKF3 reports them (AP_NavEKF3_Outputs.cpp
+    getFilterStatus)."""
+    if not e.aligned:
+        return mavlink.EKF_UNINITIALIZED
+    flags = ESTIMATE_ATTITUDE if e.attitude_ok else 0
+    if e.velocity_horiz_ok:
+        flags |= mavlink.EKF_VELOCITY_HORIZ
+    if e.velocity_vert_ok:
+        flags |= mavlink.EKF_VELOCITY_VERT
+    if e.pos_horiz_ok:
+        flags |= mavlink.EKF_POS_HORIZ_REL | mavlink.EKF_POS_HORIZ_ABS
+    if e.pos_vert_ok:
+        flags |= mavlink.EKF_POS_VERT_ABS
+    if e.gps_checks_ok:
+        flags |= mavlink.EKF_PRED_POS_HORIZ_REL | mavlink.EKF_PRED_POS_HORIZ_ABS
+    if e.const_pos_mode:
+        flags |= mavlink.EKF_CONST_POS_MODE
+    return flags
+
+
 def ekf_status_report(s: VehicleStatus):
-    """ArduPilot's EKF_STATUS_REPORT: DroneKit's is_armable needs PRED_POS_HORIZ_ABS."""
+    """ArduPilot's EKF_STATUS_REPORT: DroneKit's is_armable needs PRED_POS_HORIZ_ABS.  The
+    variances are the square roots of the innovation test ratios, as EKF3 sends them
+    (below 0.5 good, FS_EKF_THRESH 0.8)."""
+    e = s.estimator
+    if e is not None:
+        return mavlink.MAVLink_ekf_status_report_message(
+            estimator_flags(e), e.vel_ratio, e.pos_ratio, e.hgt_ratio, e.mag_ratio, 0.0, 0.0)
     flags = estimate_flags(s)
     var = USABLE_VARIANCE if flags else 1.0
     return mavlink.MAVLink_ekf_status_report_message(flags, var, var, var, var, 0.0, 0.0)
@@ -317,6 +458,12 @@ def ekf_status_report(s: VehicleStatus):
 
 def estimator_status(s: VehicleStatus):
     """PX4's ESTIMATOR_STATUS (test ratios below 1 when usable)."""
+    e = s.estimator
+    if e is not None:
+        return mavlink.MAVLink_estimator_status_message(
+            s.t_us & 0xFFFFFFFFFFFFFFFF, estimator_flags(e), e.vel_ratio ** 2, e.pos_ratio ** 2,
+            e.hgt_ratio ** 2, e.mag_ratio ** 2, 0.0, 0.0,
+            min(e.pos_horiz_accuracy_m, 1e6), min(e.pos_vert_accuracy_m, 1e6))
     flags = estimate_flags(s)
     ratio = USABLE_VARIANCE if flags else 1.0
     return mavlink.MAVLink_estimator_status_message(

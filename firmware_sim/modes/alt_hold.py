@@ -14,6 +14,7 @@ from firmware_sim.types import NAN, PositionSetpoint
 
 class AltHold(PilotHoldMode):
     name = "ALT_HOLD"
+    requires_position = False
 
     def enter(self, ctx: ModeContext) -> None:
         # the held x/y integrators would tilt the sticks' zero

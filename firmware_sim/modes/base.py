@@ -25,6 +25,7 @@ class Mode:
     manual_throttle = False   # the throttle stick is the thrust (STABILIZE)
     pilot_climb = False       # the throttle stick is a climb rate (ALT_HOLD, LOITER, POSHOLD)
     keeps_takeoff = False     # a take-off in progress goes on when this mode is entered
+    requires_position = True  # arming needs a position estimate (ArduCopter Mode::requires_GPS)
 
     def enter(self, ctx: ModeContext) -> None:
         """The mode becomes active (the trajectory already holds here, bumpless)."""

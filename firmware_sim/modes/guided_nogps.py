@@ -14,6 +14,7 @@ REFUSAL = "GUIDED_NOGPS: attitude targets only"
 
 class GuidedNoGps(Guided):
     name = "GUIDED_NOGPS"
+    requires_position = False
     keeps_takeoff = False
 
     def __init__(self) -> None:

@@ -39,6 +39,7 @@ class LandDescent:
 
 class Land(Mode):
     name = "LAND"
+    requires_position = False
     armable = False
 
     def __init__(self) -> None:

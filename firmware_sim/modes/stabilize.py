@@ -10,6 +10,7 @@ from firmware_sim.types import AttitudeSetpoint
 
 class Stabilize(Mode):
     name = "STABILIZE"
+    requires_position = False
     manual_throttle = True
 
     def entry_reason(self, ctx: ModeContext) -> str | None:
