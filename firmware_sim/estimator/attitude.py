@@ -4,16 +4,16 @@ the paper frame (body forward-left-up, ground north-west-up) with the quaternion
 C_b^g (eq. 7).
 
 Per IMU reading (dt):
-    corr  = w_acc (f_n x k) + w_mag R^T (0, 0, -e_psi)
+    corr  = w_acc (f_n x k) + w_mag R^T (0, 0, -e_psi)      (f_n x k: or the GPS's tilt term)
     bias -= w_bias corr dt                      (gyro bias, clamped to 0.05 rad/s as PX4)
     q    += 0.5 q (x) (gyro - bias + corr) dt,  then normalised
-where k = R^T e_z is the estimated "up" in the body, f_n the measured specific force
-(less a kinematic acceleration a_ref when one is given: PX4's ATT_ACC_COMP), normalised,
-and e_psi the heading error of the horizontal field, R m against -declination.  Without
-a_ref the accelerometer is used only while its norm is within 10 % of g, as PX4 does with
-ATT_ACC_COMP = 0.  The estimator passes no a_ref: the GPS-derived one, 100 ms late and
-noisy, made the tilt error worse (hover 0.56 against 0.48 deg RMS, a 20 m step 3.3 against
-1.1 deg, seed 1, in trials while this was written).  The start (align) takes roll and pitch from the accelerometer and yaw from the
+where k = R^T e_z is the estimated "up" in the body, f_n the measured specific force,
+normalised, used only while its norm is within 10 % of g (PX4 with ATT_ACC_COMP = 0), and
+e_psi the heading error of the horizontal field, R m against -declination.  With a GPS the
+tilt term is the estimator's instead (estimator.py _track_tilt, ArduPilot DCM's): the
+accelerometer alone pulls a multirotor's attitude towards level in accelerated flight.
+PX4's ATT_ACC_COMP (the GPS velocity's derivative taken off f) was tried first: 100 ms late
+and noisy, it made the tilt error worse than none.  The start (align) takes roll and pitch from the accelerometer and yaw from the
 tilt-compensated magnetometer (PX4's init_attq).
 """
 from __future__ import annotations
@@ -84,28 +84,27 @@ class AttitudeFilter:
         self.R = rotation(self.q)
         self.aligned = True
 
-    def update(self, imu, mag, a_ref, dt: float, w_acc: float, w_mag: float, w_bias: float,
+    def update(self, imu, mag, tilt_ground, dt: float, w_acc: float, w_mag: float, w_bias: float,
                dec_rad: float) -> None:
-        """One IMU reading; mag: a new (x, y, z) body field or None; a_ref: the kinematic
-        acceleration [m/s^2; ground frame] or None."""
+        """One IMU reading; mag: a new (x, y, z) body field or None; tilt_ground: the GPS
+        tilt correction [rad/s; ground frame] (estimator.py) or None: then the
+        accelerometer's own, while its norm is within 10 % of g."""
         R = self.R
         cx = cy = cz = 0.0
-        fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
-        use_acc = True
-        if a_ref is not None:
-            # the kinematic part of the specific force, in the body: R^T a_ref
-            fx -= R[0] * a_ref[0] + R[3] * a_ref[1] + R[6] * a_ref[2]
-            fy -= R[1] * a_ref[0] + R[4] * a_ref[1] + R[7] * a_ref[2]
-            fz -= R[2] * a_ref[0] + R[5] * a_ref[1] + R[8] * a_ref[2]
+        if tilt_ground is not None:
+            tx, ty, tz = tilt_ground              # R^T t: into the body
+            cx = R[0] * tx + R[3] * ty + R[6] * tz
+            cy = R[1] * tx + R[4] * ty + R[7] * tz
+            cz = R[2] * tx + R[5] * ty + R[8] * tz
         else:
-            use_acc = abs(math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2) < _ACC_GATE
-        norm = math.sqrt(fx * fx + fy * fy + fz * fz)
-        if use_acc and norm > 1e-3 and math.isfinite(norm):
-            kx, ky, kz = R[6], R[7], R[8]          # R^T e_z: "up" in the body
-            fx, fy, fz = fx / norm, fy / norm, fz / norm
-            cx = w_acc * (fy * kz - fz * ky)
-            cy = w_acc * (fz * kx - fx * kz)
-            cz = w_acc * (fx * ky - fy * kx)
+            fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
+            norm = math.sqrt(fx * fx + fy * fy + fz * fz)
+            if abs(norm - GRAVITY_M_S2) < _ACC_GATE:
+                kx, ky, kz = R[6], R[7], R[8]          # R^T e_z: "up" in the body
+                fx, fy, fz = fx / norm, fy / norm, fz / norm
+                cx = w_acc * (fy * kz - fz * ky)
+                cy = w_acc * (fz * kx - fx * kz)
+                cz = w_acc * (fx * ky - fy * kx)
         if mag is not None:
             mx, my, mz = mag
             ex = R[0] * mx + R[1] * my + R[2] * mz

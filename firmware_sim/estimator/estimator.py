@@ -23,6 +23,7 @@ Life cycle, in vehicle time:
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from firmware_sim import atmosphere, frames
 from firmware_sim.airframe import GRAVITY_M_S2
@@ -39,6 +40,7 @@ FAKE_POS_NOISE_M = 0.5         # PX4 EKF2 fake position noise
 STALE_US = 500_000             # a slow sensor silent this long is unhealthy
 GPS_STALE_US = 1_000_000
 MIN_SATS, MAX_HDOP = 6, 2.5    # EKF3 calcGpsGoodToAlign
+TILT_BASELINE_FIXES = 5        # GPS tilt reference: velocity change over 5 fixes (1 s at 5 Hz)
 STILL_RAD_S = 0.05             # gyro calibration: every reading within this of zero (3 deg/s)
 _NAN_ESTIMATE = Estimate(*([NAN] * 12))
 
@@ -68,6 +70,9 @@ class Estimator:
         self._fake_due_us = 0
         self._held_xy = (0.0, 0.0)
         self.vel_ratio = self.pos_ratio = self.hgt_ratio = 0.0
+        self._tilt_corr = None            # ground-frame tilt correction from the GPS [rad/s]
+        self._tilt_corr_us = -10 ** 12
+        self._gps_track: deque = deque(maxlen=TILT_BASELINE_FIXES + 1)
         self._gyro_sum = [0.0, 0.0, 0.0, 0]     # boot gyro calibration: sums, count
         self.gyro_calibrated: bool | None = None   # None: in progress; False: the vehicle moved
 
@@ -91,14 +96,15 @@ class Estimator:
         if self.gyro_calibrated is None:
             self._calibrate_gyro(imu, t_us)
         att = self.att
-        att.update(imu, new_mag, None, dt, p["ATT_W_ACC"], p["ATT_W_MAG"], p["ATT_W_GYRO_BIAS"],
+        tilt = self._tilt_corr if t_us - self._tilt_corr_us < GPS_STALE_US else None
+        att.update(imu, new_mag, tilt, dt, p["ATT_W_ACC"], p["ATT_W_MAG"], p["ATT_W_GYRO_BIAS"],
                    math.radians(p["EST_MAG_DEC"]))
         R = att.R
         fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
         acc = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
                R[6] * fx + R[7] * fy + R[8] * fz - GRAVITY_M_S2)
         nav = self.nav
-        nav.predict(t_us, acc, dt)
+        nav.predict(t_us, acc, dt, GRAVITY_M_S2)
         self._fuse_baro(raw, t_us)
         self._fuse_gps(raw, t_us)
         if self._fusing and t_us - self._gps_fused_us > p["EST_NOAID_TOUT"] * 1e6:
@@ -107,11 +113,10 @@ class Estimator:
         if not self._fusing and t_us >= self._fake_due_us:
             self._fake_due_us = t_us + FAKE_POS_PERIOD_US
             self._fuse_fake_position(t_us)
-        x = nav.x
+        (px, vx), (py, vy), (pz, vz) = nav.output(0), nav.output(1), nav.output(2)
         phi, theta, psi = euler(att.q)
         wx, wy, wz = att.rates
-        self.estimate = Estimate(x[0][0], x[1][0], x[2][0], x[0][1], x[1][1], x[2][1],
-                                 phi, theta, psi, wx, wy, wz)
+        self.estimate = Estimate(px, py, pz, vx, vy, vz, phi, theta, psi, wx, wy, wz)
         self._last_t_us = t_us
         return self.estimate
 
@@ -168,17 +173,20 @@ class Estimator:
         good = self._gps_3d and fix.satellites >= MIN_SATS and fix.hdop <= MAX_HDOP
         if not good:
             self._gps_good_since = None
+            self._gps_track.clear()
             return
         if self._gps_good_since is None:
             self._gps_good_since = t_us
         n, e, d = frames.ned_from_global(fix.lat_deg, fix.lon_deg, fix.alt_m, *self.origin)
         pos = frames.paper_from_ned(n, e, d)
         vel = frames.paper_from_ned(fix.vn_m_s, fix.ve_m_s, fix.vd_m_s)
+        nav = self.nav
+        delay_s = p["EST_GPS_DELAY"] * 1e-3
+        past = nav.past(t_us - int(delay_s * 1e6))
+        self._track_tilt(t_us, vel, past, p["ATT_W_ACC"])
         if t_us - self._gps_good_since < p["EST_GPS_CHECK"] * 1e6:
             return
-        nav = self.nav
         sp, sv = p["EST_GPS_P_NSE"], p["EST_GPS_V_NSE"]
-        delay_s = p["EST_GPS_DELAY"] * 1e-3
         if not self._fusing:
             # first use, or after a loss: jump to the fix, moved on by its delay
             nav.reset_horizontal((pos[0] + vel[0] * delay_s, pos[1] + vel[1] * delay_s),
@@ -186,7 +194,6 @@ class Estimator:
             self._fusing = True
             self._gps_fused_us = t_us
             return
-        past = nav.past(t_us - int(delay_s * 1e6))
         nav.predict_covariance(t_us, *self._q())
         r_p, r_v = sp * sp, sv * sv
         rp = nav.fuse((0, 1), 0, (pos[0] - past[1], pos[1] - past[2]), r_p, nav.P_h)
@@ -201,6 +208,31 @@ class Estimator:
         self.vel_ratio = math.sqrt(max(rv, rvz))
         if rp <= 1.0 or rv <= 1.0:
             self._gps_fused_us = t_us
+
+    def _track_tilt(self, t_us: int, vel, past, w_acc: float) -> None:
+        """The tilt reference in flight (ArduPilot AP_AHRS_DCM drift_correction's GPS
+        acceleration): over the last TILT_BASELINE_FIXES fixes, the GPS velocity change
+        plus gravity is what the rotated specific force should have integrated to, S over
+        the same (delayed) interval; the angle between them is the tilt error, and the
+        attitude filter turns at w_acc times it until the next fix.  A multirotor's
+        accelerometer alone cannot tell tilt in accelerated flight (without drag it reads
+        the thrust only, along the body z axis)."""
+        track = self._gps_track
+        track.append((past[0], vel, (past[7], past[8], past[9])))
+        if len(track) <= TILT_BASELINE_FIXES:
+            return
+        t0, v0, s0 = track[0]
+        dt = (past[0] - t0) * 1e-6
+        if dt <= 0.0:
+            return
+        ex, ey, ez = vel[0] - v0[0], vel[1] - v0[1], vel[2] - v0[2] + GRAVITY_M_S2 * dt
+        mx, my, mz = past[7] - s0[0], past[8] - s0[1], past[9] - s0[2]
+        n = math.sqrt((ex * ex + ey * ey + ez * ez) * (mx * mx + my * my + mz * mz))
+        if n <= 0.0:
+            return
+        k = w_acc / n
+        self._tilt_corr = (k * (my * ez - mz * ey), k * (mz * ex - mx * ez), k * (mx * ey - my * ex))
+        self._tilt_corr_us = t_us
 
     def _fuse_fake_position(self, t_us: int) -> None:
         nav = self.nav

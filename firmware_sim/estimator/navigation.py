@@ -18,12 +18,19 @@ arrives: its innovation is taken against the estimate of that time (a short hist
 the correction applied to the current state, as ArduPilot's pre-EKF AP_InertialNav did.
 Each innovation is gated at 5 sigma and its test ratio innov^2 / (25 S) kept for the
 status (EKF_STATUS_REPORT / ESTIMATOR_STATUS report the same ratios).
+
+What the cascade reads (`output`) is the filter's state less the part of each correction
+not yet spread out: a correction enters the output over OUTPUT_TAU_S (first order), as
+the output predictors of EKF2 (EKF2_TAU_POS / EKF2_TAU_VEL, 0.25 s) and EKF3 do, so a
+5 Hz GPS update is not a 5 Hz step in the position and velocity the position loop
+differentiates (with steps the hover tilt jittered 6.7 deg RMS, seed 1).
 """
 from __future__ import annotations
 
 from collections import deque
 
 GATE_SIGMA = 5.0
+OUTPUT_TAU_S = 0.25
 HISTORY = 400              # IMU readings kept for delayed fusion (1 s at 400 Hz)
 
 
@@ -70,26 +77,41 @@ class Navigation:
         self.P_v = Covariance(p_var, v_var, b_var)
         self.t_cov_us: int | None = None
         self.history: deque = deque(maxlen=HISTORY)
+        self.lag = [[0.0, 0.0] for _ in range(3)]      # correction not yet in the output (p, v)
+        self.S = [0.0, 0.0, 0.0]      # integral of the rotated specific force R f [m/s; ground]
 
-    def predict(self, t_us: int, acc, dt: float) -> None:
+    def predict(self, t_us: int, acc, dt: float, g: float) -> None:
         """One IMU reading: acc = R f - g [m/s^2; ground frame] over dt."""
+        S = self.S
+        S[0] += acc[0] * dt
+        S[1] += acc[1] * dt
+        S[2] += (acc[2] + g) * dt
         h = 0.5 * dt * dt
+        keep = 1.0 - min(1.0, dt / OUTPUT_TAU_S)
         for i in range(3):
             s = self.x[i]
             a = acc[i] - s[2]
             s[0] += s[1] * dt + a * h
             s[1] += a * dt
+            lag = self.lag[i]
+            lag[0] *= keep
+            lag[1] *= keep
         x = self.x
-        self.history.append((t_us, x[0][0], x[1][0], x[2][0], x[0][1], x[1][1], x[2][1]))
+        self.history.append((t_us, x[0][0], x[1][0], x[2][0], x[0][1], x[1][1], x[2][1], S[0], S[1], S[2]))
+
+    def output(self, i: int) -> tuple[float, float]:
+        """(position, velocity) of axis i as the cascade reads them."""
+        s, lag = self.x[i], self.lag[i]
+        return s[0] - lag[0], s[1] - lag[1]
 
     def past(self, t_us: int) -> tuple:
-        """(t, px, py, pz, vx, vy, vz) of the newest stored reading at or before t_us
-        (the oldest kept if t_us is older still)."""
+        """(t, px, py, pz, vx, vy, vz, Sx, Sy, Sz) of the newest stored reading at or before
+        t_us (the oldest kept if t_us is older still)."""
         h = self.history
         for k in range(len(h) - 1, -1, -1):
             if h[k][0] <= t_us:
                 return h[k]
-        return h[0] if h else (t_us, *(s[0] for s in self.x), *(s[1] for s in self.x))
+        return h[0] if h else (t_us, *(s[0] for s in self.x), *(s[1] for s in self.x), *self.S)
 
     def predict_covariance(self, t_us: int, qa: float, qb: float) -> None:
         if self.t_cov_us is not None:
@@ -109,10 +131,12 @@ class Navigation:
             return ratio
         K = cov.update(i, r)
         for axis, inn in zip(axes, innovations):
-            st = self.x[axis]
+            st, lag = self.x[axis], self.lag[axis]
             st[0] += K[0] * inn
             st[1] += K[1] * inn
             st[2] += K[2] * inn
+            lag[0] += K[0] * inn
+            lag[1] += K[1] * inn
         return ratio
 
     def reset_horizontal(self, pos_xy, vel_xy, p_var: float, v_var: float) -> None:
@@ -120,6 +144,7 @@ class Navigation:
         starts again from the measurement's; the accelerometer bias is kept."""
         for i in (0, 1):
             self.x[i][0], self.x[i][1] = pos_xy[i], vel_xy[i]
+            self.lag[i] = [0.0, 0.0]
         b_var = self.P_h.P[2][2]
         self.P_h = Covariance(p_var, v_var, b_var)
         self.history.clear()

@@ -12,7 +12,7 @@ ESTIMATOR_PARAMS: list[ParamDef] = [
     ParamDef("ATT_W_GYRO_BIAS", F, 0.1, "1/s", 0.0, 1.0, "attitude: gain of the gyro bias estimate"),
     ParamDef("EST_MAG_DEC", F, 3.5, "deg", -180.0, 180.0,
              "magnetic declination the estimator assumes (ArduPilot COMPASS_DEC, PX4 EKF2_MAG_DECL)"),
-    ParamDef("EST_ACC_NSE", F, 0.35, "m/s/s", 0.01, 10.0,
+    ParamDef("EST_ACC_NSE", F, 0.1, "m/s/s", 0.01, 10.0,
              "process noise of the accelerometer in the velocity (EKF2_ACC_NOISE, EK3_ACC_P_NSE)"),
     ParamDef("EST_ABIAS_NSE", F, 0.01, "m/s^3", 0.0, 1.0,
              "process noise of the accelerometer bias (EKF2_ACC_B_NOISE, EK3_ABIAS_P_NSE)"),

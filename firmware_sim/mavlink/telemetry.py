@@ -54,6 +54,7 @@ _VECTORS = {"pos_ned_m", "vel_ned_m_s", "acc_ned_m_s2", "rate_frd_rad_s", "motor
             "pos_sp_ned_m", "vel_sp_ned_m_s", "att_sp_rpy_rad", "home_ned_m"}
 _FLOAT_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f not in _NOT_FLOAT | _VECTORS)
 _TUPLE_FIELDS = tuple(i for i, f in enumerate(VehicleStatus._fields) if f in _VECTORS)
+_FLOATS = frozenset(_FLOAT_FIELDS)
 
 
 def _f32(v):
@@ -72,7 +73,9 @@ def sanitized(s: VehicleStatus) -> VehicleStatus:
         flat.extend(s[i])
     if sum(map(abs, flat)) <= FLOAT32_MAX:
         return s
-    return VehicleStatus(*(tuple(_f32(x) for x in v) if isinstance(v, tuple) else _f32(v) for v in s))
+    tuples = set(_TUPLE_FIELDS)
+    return VehicleStatus(*(tuple(_f32(x) for x in v) if i in tuples else (_f32(v) if i in _FLOATS else v)
+                           for i, v in enumerate(s)))
 
 
 def boot_ms(t_us: int) -> int:

@@ -98,7 +98,10 @@ class Session:
         if sensors is not None:
             if sensors not in SENSOR_MODES:
                 raise SessionError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {sensors!r}")
+            dirty = self.param_file.dirty if self.param_file is not None else False
             self.params.set("SIM_SENSORS", SENSOR_MODES.index(sensors))
+            if self.param_file is not None:
+                self.param_file.dirty = dirty   # a command-line choice is no change to save
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)

@@ -31,6 +31,10 @@ class KinematicVehicle:
     def reset_cascade(self) -> None:
         pass
 
+    def estimator_status(self, t_us: int):
+        """None: the kinematic vehicle's estimate is its own true state (ideal sensors)."""
+        return None
+
     def reset_horizontal_integrators(self) -> None:
         pass
 
