@@ -9,7 +9,7 @@ from firmware_sim import frames
 from firmware_sim.firmware import FixedSetpoint
 from firmware_sim.mavlink import telemetry
 from firmware_sim.types import PositionSetpoint
-from mavquad.experiments.step import run_step
+from mavquad.experiments.step import run_step, settle
 from mavquad.host.session import Session
 from mavquad.sim.plant import hover_state
 from mavquad.sim.vehicle import build_vehicle
@@ -94,10 +94,12 @@ def test_hover_error_bounds():
     sp = PositionSetpoint(x_m=0.0, y_m=0.0, z_m=10.0, psi_rad=0.0)
     v = build_vehicle(FixedSetpoint(sp), sensors="realistic", seed=5)
     v.plant.reset(hover_state(0, 0, 10))
+    settle(v, hover_state(0, 0, 10))
+    assert v.firmware.estimator.gyro_calibrated      # held still while booting
     est_pos, tilt, true_pos = [], [], []
     while v.t_us < 20_000_000:
         v.step()
-        if v.t_us % 20_000 == 0 and v.t_us > 2_000_000:
+        if v.t_us % 20_000 == 0:
             s, e = v.plant.state, v.firmware.last_sample.estimate
             est_pos.append(math.dist(s[:3], e[:3]))
             tilt.append(max(abs(e[6] - s[6]), abs(e[7] - s[7])))
@@ -131,3 +133,22 @@ def test_sim_step_with_realistic_sensors_logs_the_estimate():
     assert abs(r.final_ned[0] - 1.0) < 0.5
     ideal = run_step((1.0, 1.0, -11.0), duration_s=2.0)
     assert (ideal.log.column("north_m") == ideal.log.column("est_north_m")).all()
+
+
+def test_the_endpoint_streams_the_estimator_s_messages():
+    """Through MavlinkEndpoint.poll (the sanitised snapshot): SYS_STATUS, EKF_STATUS_REPORT,
+    GPS_RAW_INT and RAW_IMU built from the realistic sensors, before and after convergence."""
+    s = Session([], sensors="realistic", seed=6)
+    seen = {}
+    while s.vehicle.t_us < 3_000_000:
+        s.vehicle.step()
+        if s.vehicle.t_us % 10_000 == 0:
+            for msg, _ in s.endpoint.poll(s.vehicle.t_us):
+                seen.setdefault(msg.get_type(), []).append((s.vehicle.t_us, msg))
+    ekf = seen["EKF_STATUS_REPORT"]
+    assert ekf[0][1].flags & mavlink.EKF_POS_HORIZ_ABS == 0 and ekf[-1][1].flags & mavlink.EKF_POS_HORIZ_ABS
+    health = [m.onboard_control_sensors_health for _, m in seen["SYS_STATUS"]]
+    assert not health[0] & mavlink.MAV_SYS_STATUS_AHRS and health[-1] & mavlink.MAV_SYS_STATUS_AHRS
+    assert health[-1] & mavlink.MAV_SYS_STATUS_SENSOR_GPS
+    assert seen["GPS_RAW_INT"][-1][1].satellites_visible == 10
+    assert "RAW_IMU" in seen and "SCALED_PRESSURE" in seen

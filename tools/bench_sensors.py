@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Figures of the sensors and the estimator (issue 11), printed, nothing asserted:
 
-1. hover at 10 m for --hover-s: true position error (RMS, max) and true tilt from level,
-   ideal sensors against realistic (default noise), and the estimator's errors;
+1. hover at 10 m for --hover-s (after `sim`'s 3 s boot and settling): true position error
+   (RMS, max) and true tilt from level, ideal sensors against realistic (default noise),
+   and the estimator's errors;
 2. the estimator against the truth (position, velocity, attitude RMS and max) in the
    standard step (1, 1, -1 m, 30 deg yaw) and in a 4-waypoint mission (a square of --side m
    at 10 m in AUTO, `mavquad run`'s Session in memory, armed when the estimator allows);
@@ -30,7 +31,7 @@ import numpy as np  # noqa: E402
 from firmware_sim import frames  # noqa: E402
 from firmware_sim.firmware import FixedSetpoint  # noqa: E402
 from firmware_sim.types import PositionSetpoint  # noqa: E402
-from mavquad.experiments.step import DOFS, run_step  # noqa: E402
+from mavquad.experiments.step import DOFS, run_step, settle  # noqa: E402
 from mavquad.experiments.tune import STANDARD_STEP  # noqa: E402
 from mavquad.host.session import Session  # noqa: E402
 from mavquad.sim.plant import hover_state  # noqa: E402
@@ -67,6 +68,7 @@ def hover(sensors: str, seed: int, duration_s: float):
     sp = PositionSetpoint(x_m=0.0, y_m=0.0, z_m=10.0, psi_rad=0.0)
     v = build_vehicle(FixedSetpoint(sp), sensors=sensors, seed=seed)
     v.plant.reset(hover_state(0, 0, 10))
+    settle(v, hover_state(0, 0, 10))                 # boots at rest, as `sim` does
     err, tilt, est = [], [], ErrorLog()
     while v.t_us < (duration_s + 3.0) * 1e6:
         v.step()
@@ -153,6 +155,30 @@ def sim_factor(sensors: str, seconds: float = 20.0) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
+def tick_cost(n: int = 4000) -> tuple[float, float]:
+    """Median cost [us] of one sensor read and one estimator update, hovering."""
+    sp = PositionSetpoint(x_m=0.0, y_m=0.0, z_m=10.0, psi_rad=0.0)
+    v = build_vehicle(FixedSetpoint(sp), sensors="realistic", seed=1)
+    v.plant.reset(hover_state(0, 0, 10))
+    settle(v, hover_state(0, 0, 10))
+    est, suite = v.firmware.estimator, v.sensors
+    reads, updates = [], []
+    for _ in range(5):
+        t = v.t_us
+        t0 = time.perf_counter()
+        raws = []
+        for k in range(n):
+            raws.append(suite.read(t + 2500 * (k + 1), v.plant))
+        t1 = time.perf_counter()
+        for k, raw in enumerate(raws):
+            est.update(raw, t + 2500 * (k + 1))
+        t2 = time.perf_counter()
+        reads.append((t1 - t0) / n * 1e6)
+        updates.append((t2 - t1) / n * 1e6)
+        v.t_us = t + 2500 * n
+    return statistics.median(reads), statistics.median(updates)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
@@ -205,6 +231,9 @@ def main() -> None:
     for sensors in ("ideal", "realistic"):
         f = statistics.median(sim_factor(sensors) for _ in range(3))
         print(f"   {sensors:<9} {f:.1f}x")
+    read_us, est_us = tick_cost()
+    print(f"   per control tick (400 Hz): sensors read {read_us:.1f} us, estimator update {est_us:.1f} us "
+          f"= {(read_us + est_us) * 400 / 1000:.1f} ms per vehicle second")
 
 
 if __name__ == "__main__":

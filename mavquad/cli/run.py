@@ -97,9 +97,10 @@ def _console_to_stderr(quiet: bool) -> None:
                    "geofence and rally points, as if uploaded)")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="seed of the plant's and the sensors' noise")
-@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="realistic", show_default=True,
-              help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL; "
-                   "ideal: the controllers fly on the true state (sets SIM_SENSORS)")
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+              help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL "
+                   "(arming waits about 1 s for it); ideal: the controllers fly on the true state. "
+                   "Sets SIM_SENSORS")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--quiet", is_flag=True,

@@ -19,6 +19,7 @@ from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one ve
 from mavquad.sim.vehicle import build_vehicle
 
 SETTLE_S = 3.0      # realistic sensors: hold the start point this long before the step
+BOOT_S = 1.5        # ... of which held at rest (booting)
 DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
         ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
 
@@ -41,8 +42,8 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
              airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
              params_override: dict | None = None, sensors: str = "ideal") -> StepResult:
     """Fly the step; speed None = as fast as possible, else paced at speed x real time.
-    sensors "realistic": the cascade flies on the estimator, which first settles for
-    SETTLE_S holding the start point (the log's t = 0 is the step)."""
+    sensors "realistic": the cascade flies on the estimator, which first boots and settles
+    for SETTLE_S at the start point (settle(); the log's t = 0 is the step)."""
     x, y, z = frames.paper_from_ned(*to_ned)
     sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
     x0, y0, z0 = frames.paper_from_ned(*from_ned)
@@ -55,11 +56,8 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
     vehicle.plant.reset(hover_state(x0, y0, z0), on_ground=False)
     t0_us = 0
     if sensors == "realistic":
-        # the estimator aligns and starts using the GPS (about 1.1 s) before the step, as
-        # a pilot waits for it; the plant flies this part too
-        t0_us = int(SETTLE_S * 1e6)
-        while vehicle.t_us < t0_us:
-            vehicle.step()
+        settle(vehicle, hover_state(x0, y0, z0))
+        t0_us = vehicle.t_us
         source.setpoint = sp
     clock = LockstepClock() if speed is None else RealTimeClock(speed, period_us=vehicle.period_us)
     if speed is not None:
@@ -78,6 +76,18 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
 
     sched.run_until(end_us, should_stop=blown_up)
     return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock)
+
+
+def settle(vehicle, state: tuple, boot_s: float = BOOT_S, settle_s: float = SETTLE_S) -> None:
+    """Before a step on realistic sensors: the vehicle boots held at rest at `state` for
+    boot_s (as a real one boots on the ground: the start-up gyro calibration needs it
+    still, and the estimator aligns), then flies free holding the start point until
+    settle_s (the GPS is used from about 1.1 s)."""
+    while vehicle.t_us < boot_s * 1e6:
+        vehicle.step()
+        vehicle.plant.reset(state, on_ground=False)
+    while vehicle.t_us < settle_s * 1e6:
+        vehicle.step()
 
 
 def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock) -> StepResult:

@@ -1,7 +1,8 @@
 """`mavquad plot LOG [-o OUT.png]`: a flight log as one PNG.
 
 - A CSV of `mavquad sim` (mavquad.flight_log): position against setpoint (N, E, D),
-  attitude against the attitude target (roll, pitch, yaw), rotor speeds.
+  attitude against the attitude target (roll, pitch, yaw), rotor speeds; with
+  `--sensors realistic` the estimator's position and attitude beside the truth.
 - A .tlog of `mavquad run` (read with pymavlink): LOCAL_POSITION_NED against
   POSITION_TARGET_LOCAL_NED, ATTITUDE against ATTITUDE_TARGET, SERVO_OUTPUT_RAW, and the
   ground track from GLOBAL_POSITION_INT with the mission items (MISSION_ITEM_INT) drawn;
@@ -80,6 +81,8 @@ def plot_csv(plt, path: str, out: str) -> None:
                                           ("east_m", "sp_east_m", "east [m]"),
                                           ("down_m", "sp_down_m", "down [m]"))):
         ax[0, i].plot(t, c[col], label="vehicle")
+        if _has_estimate(c, col):
+            ax[0, i].plot(t, c["est_" + col], lw=1, alpha=0.8, label="estimate")
         if sp in c:
             ax[0, i].plot(t, c[sp], "k--", lw=1, label="setpoint")
         ax[0, i].set_ylabel(label)
@@ -87,6 +90,8 @@ def plot_csv(plt, path: str, out: str) -> None:
                                           ("pitch_rad", "pitch_sp_rad", "pitch [deg]"),
                                           ("yaw_rad", "sp_yaw_rad", "yaw [deg]"))):
         ax[1, i].plot(t, c[col] * RAD_TO_DEG, label="vehicle")
+        if _has_estimate(c, col):
+            ax[1, i].plot(t, c["est_" + col] * RAD_TO_DEG, lw=1, alpha=0.8, label="estimate")
         if sp in c:
             ax[1, i].plot(t, c[sp] * RAD_TO_DEG, "k--", lw=1, label="target")
         ax[1, i].set_ylabel(label)
@@ -109,6 +114,12 @@ def plot_csv(plt, path: str, out: str) -> None:
     for a in ax[2, :2]:
         a.set_xlabel("time [s]")
     _save(plt, fig, path, out)
+
+
+def _has_estimate(c, col: str) -> bool:
+    """The log has the estimate of `col` and it is not the truth (--sensors realistic)."""
+    est = c.get("est_" + col)
+    return est is not None and not np.array_equal(est, c[col])
 
 
 def _share_time_axis(ax) -> None:
