@@ -14,7 +14,11 @@ section 3, for both trees in the same run, their runs interleaved (base, this, b
 second (user + system, from /proc: less sensitive than wall time to other load on the
 machine), medians and the ratio this / base.
 
-Usage: python tools/bench_mavlink.py [--quick] [--commands N] [--against DIR [--reps N]]
+With --this-args '--sensors realistic' this tree's runs fly on the sensors and the estimator
+(the issue 11 cost figure: against the tree before it).
+
+Usage: python tools/bench_mavlink.py [--quick] [--commands N] [--against DIR [--reps N]
+       [--this-args ARGS]]
 """
 from __future__ import annotations
 
@@ -147,11 +151,12 @@ def _cpu_s(pid: int) -> float:
 
 
 def achieved_factor(speed: float, flying: bool, wall_s: float,
-                    tree: str | None = None) -> tuple[float, dict]:
+                    tree: str | None = None, extra: tuple = ()) -> tuple[float, dict]:
     """Vehicle seconds per wall second seen by a client, and the loop's own stats (with
-    `cpu_ms_per_vehicle_s`).  tree: run that checkout's mavquad instead of this one."""
+    `cpu_ms_per_vehicle_s`).  tree: run that checkout's mavquad instead of this one;
+    extra: more `mavquad run` arguments (e.g. --sensors realistic)."""
     env = {"PYTHONPATH": tree} if tree else None
-    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats", env=env)
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--stats", *extra, env=env)
     try:
         c = _client(rp.port(0))
         if flying and not _take_off(c):
@@ -172,11 +177,12 @@ def achieved_factor(speed: float, flying: bool, wall_s: float,
     return (v1 - v0) / (w1 - w0), stats
 
 
-def compare(against: str, reps: int, wall_s: float) -> None:
-    """Section 3 for the base tree and this one, interleaved, with medians and ratios."""
+def compare(against: str, reps: int, wall_s: float, this_args: tuple = ()) -> None:
+    """Section 3 for the base tree and this one, interleaved, with medians and ratios;
+    this_args: extra `run` arguments for this tree only (the base may not know them)."""
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     trees = {"base": os.path.abspath(against), "this": here}
-    print(f"base: {trees['base']}\nthis: {here}")
+    print(f"base: {trees['base']}\nthis: {here} {' '.join(this_args)}")
     speeds = (10, 20, 30, 40, 50, 60, 80, 100, 150, 200)
     for flying in (False, True):
         what = "hovering at 5 m" if flying else "landed"
@@ -186,13 +192,14 @@ def compare(against: str, reps: int, wall_s: float) -> None:
         for _ in range(reps):
             for name, tree in trees.items():
                 best = None
+                extra = this_args if name == "this" else ()
                 for sp in speeds:
-                    f, _ = achieved_factor(sp, flying, wall_s, tree)
+                    f, _ = achieved_factor(sp, flying, wall_s, tree, extra)
                     if not (f == f and f >= 0.95 * sp):
                         break
                     best = f
                 held[name].append(best or float("nan"))
-                f, st = achieved_factor(1000.0, flying, wall_s, tree)
+                f, st = achieved_factor(1000.0, flying, wall_s, tree, extra)
                 flat[name].append(f)
                 cpu[name].append(st.get("cpu_ms_per_vehicle_s", float("nan")))
         for label, d, unit in (("held", held, "x"), ("flat out", flat, "x"),
@@ -261,10 +268,12 @@ def main() -> None:
     ap.add_argument("--commands", type=int, default=200)
     ap.add_argument("--against", metavar="DIR", help="compare section 3 with this checkout")
     ap.add_argument("--reps", type=int, default=3, help="runs per tree with --against")
+    ap.add_argument("--this-args", default="", metavar="ARGS",
+                    help="with --against: extra `run` arguments for this tree, e.g. '--sensors realistic'")
     args = ap.parse_args()
     window = 3.0 if args.quick else 6.0
     if args.against:
-        compare(args.against, args.reps, window)
+        compare(args.against, args.reps, window, tuple(args.this_args.split()))
         return
 
     hb = first_heartbeat(3 if args.quick else 5)
