@@ -152,3 +152,15 @@ def test_the_endpoint_streams_the_estimator_s_messages():
     assert health[-1] & mavlink.MAV_SYS_STATUS_SENSOR_GPS
     assert seen["GPS_RAW_INT"][-1][1].satellites_visible == 10
     assert "RAW_IMU" in seen and "SCALED_PRESSURE" in seen
+
+
+def test_sim_sensors_applies_at_reboot():
+    s = Session([])
+    fly_until(s, 0.5)
+    s.params.set("SIM_SENSORS", 1)
+    assert s.vehicle.sensors is None                  # read at start and at reboot only
+    assert s.commander.reboot() is None
+    assert s.sensors == "realistic" and s.vehicle.sensors is not None
+    t0 = s.vehicle.t_us
+    fly_until(s, t0 / 1e6 + 2.0)
+    assert s.commander.status().estimator.pos_horiz_ok

@@ -74,6 +74,10 @@ class Estimator:
         self._tilt_corr_us = -10 ** 12
         self._gps_track: deque = deque(maxlen=TILT_BASELINE_FIXES + 1)
         self._gyro_sum = [0.0, 0.0, 0.0, 0]     # boot gyro calibration: sums, count
+        self._weights = ()
+        self._read_params()
+        params.subscribe(lambda name, _v: self._read_params()
+                         if name.startswith(("ATT_W_", "EST_")) else None)
         self.gyro_calibrated: bool | None = None   # None: in progress; False: the vehicle moved
 
     # --- one control tick --------------------------------------------------------------
@@ -89,7 +93,6 @@ class Estimator:
             new_mag = (mag.x_gauss, mag.y_gauss, mag.z_gauss)
         if not (gyro_ok and accel_ok):
             return self.estimate         # nothing to propagate with: the last solution stands
-        p = self.params
         if not self.att.aligned:
             self._align(raw, new_mag, t_us)
         dt = imu.dt_s
@@ -97,28 +100,39 @@ class Estimator:
             self._calibrate_gyro(imu, t_us)
         att = self.att
         tilt = self._tilt_corr if t_us - self._tilt_corr_us < GPS_STALE_US else None
-        att.update(imu, new_mag, tilt, dt, p["ATT_W_ACC"], p["ATT_W_MAG"], p["ATT_W_GYRO_BIAS"],
-                   math.radians(p["EST_MAG_DEC"]))
+        w = self._weights
+        att.update(imu, new_mag, tilt, dt, w[0], w[1], w[2], w[3])
         R = att.R
         fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
         acc = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
                R[6] * fx + R[7] * fy + R[8] * fz - GRAVITY_M_S2)
         nav = self.nav
         nav.predict(t_us, acc, dt, GRAVITY_M_S2)
-        self._fuse_baro(raw, t_us)
-        self._fuse_gps(raw, t_us)
-        if self._fusing and t_us - self._gps_fused_us > p["EST_NOAID_TOUT"] * 1e6:
+        if raw.baro is not None and raw.baro.seq != self._baro_seq:
+            self._fuse_baro(raw, t_us)
+        if raw.gps is not None and raw.gps.seq != self._gps_seq:
+            self._fuse_gps(raw, t_us)
+        if self._fusing and t_us - self._gps_fused_us > w[4]:
             self._fusing = False                       # GPS lost: dead reckoning has ended
             self._held_xy = (nav.x[0][0], nav.x[1][0])
         if not self._fusing and t_us >= self._fake_due_us:
             self._fake_due_us = t_us + FAKE_POS_PERIOD_US
             self._fuse_fake_position(t_us)
-        (px, vx), (py, vy), (pz, vz) = nav.output(0), nav.output(1), nav.output(2)
+        x, lag = nav.x, nav.lag                        # nav.output(i), written out
         phi, theta, psi = euler(att.q)
         wx, wy, wz = att.rates
-        self.estimate = Estimate(px, py, pz, vx, vy, vz, phi, theta, psi, wx, wy, wz)
+        self.estimate = Estimate(x[0][0] - lag[0][0], x[1][0] - lag[1][0], x[2][0] - lag[2][0],
+                                 x[0][1] - lag[0][1], x[1][1] - lag[1][1], x[2][1] - lag[2][1],
+                                 phi, theta, psi, wx, wy, wz)
         self._last_t_us = t_us
         return self.estimate
+
+    def _read_params(self) -> None:
+        """The parameters the 400 Hz path reads, as floats (a store lookup costs more than
+        the arithmetic); refreshed on every change."""
+        p = self.params
+        self._weights = (p["ATT_W_ACC"], p["ATT_W_MAG"], p["ATT_W_GYRO_BIAS"],
+                         math.radians(p["EST_MAG_DEC"]), p["EST_NOAID_TOUT"] * 1e6)
 
     def _align(self, raw: RawSensors, mag, t_us: int) -> None:
         imu = raw.imu

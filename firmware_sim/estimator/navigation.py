@@ -81,23 +81,29 @@ class Navigation:
         self.S = [0.0, 0.0, 0.0]      # integral of the rotated specific force R f [m/s; ground]
 
     def predict(self, t_us: int, acc, dt: float, g: float) -> None:
-        """One IMU reading: acc = R f - g [m/s^2; ground frame] over dt."""
+        """One IMU reading: acc = R f - g [m/s^2; ground frame] over dt (written out per
+        axis: the 400 Hz path)."""
         S = self.S
-        S[0] += acc[0] * dt
-        S[1] += acc[1] * dt
-        S[2] += (acc[2] + g) * dt
+        ax, ay, az = acc
+        S[0] += ax * dt
+        S[1] += ay * dt
+        S[2] += (az + g) * dt
         h = 0.5 * dt * dt
         keep = 1.0 - min(1.0, dt / OUTPUT_TAU_S)
-        for i in range(3):
-            s = self.x[i]
-            a = acc[i] - s[2]
-            s[0] += s[1] * dt + a * h
-            s[1] += a * dt
-            lag = self.lag[i]
+        X, Y, Z = self.x
+        a = ax - X[2]
+        X[0] += X[1] * dt + a * h
+        X[1] += a * dt
+        a = ay - Y[2]
+        Y[0] += Y[1] * dt + a * h
+        Y[1] += a * dt
+        a = az - Z[2]
+        Z[0] += Z[1] * dt + a * h
+        Z[1] += a * dt
+        for lag in self.lag:
             lag[0] *= keep
             lag[1] *= keep
-        x = self.x
-        self.history.append((t_us, x[0][0], x[1][0], x[2][0], x[0][1], x[1][1], x[2][1], S[0], S[1], S[2]))
+        self.history.append((t_us, X[0], Y[0], Z[0], X[1], Y[1], Z[1], S[0], S[1], S[2]))
 
     def output(self, i: int) -> tuple[float, float]:
         """(position, velocity) of axis i as the cascade reads them."""

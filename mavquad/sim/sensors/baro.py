@@ -23,6 +23,7 @@ class Baro:
     def __init__(self, config: SensorConfig, normal: NormalStream, home_alt_m: float):
         self.config = config
         self._n = normal
+        self.fault = "ok"
         self.home_alt_m = home_alt_m
         self._next_us = 0
         self._seq = 0

@@ -39,6 +39,7 @@ class Gps:
                  origin: tuple[float, float, float]):
         self.config = config
         self._n = normal
+        self.fault = "ok"
         self.origin = origin
         self._next_epoch_us = 0
         self._pending: deque[tuple[int, GpsFix]] = deque()

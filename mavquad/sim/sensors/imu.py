@@ -39,12 +39,15 @@ class Imu:
     def __init__(self, config: SensorConfig, normal: NormalStream):
         self.config = config
         self._n = normal
+        self.gyro_fault = "ok"
+        self.accel_fault = "ok"
         n = normal.next
         sd = config.gyro_bias_sd_rad_s
         self.gyro_bias = [sd * n(), sd * n(), sd * n()]
         sd = config.acc_bias_sd_m_s2
         self._acc_turn_on = [sd * n(), sd * n(), sd * n()]
         self.acc_bias = list(self._acc_turn_on)
+        self._fixed_frd = self._fixed_flu = None
         self._t_prev_us: int | None = None
         self._v_prev = None
         self.last: ImuReading | None = None
@@ -52,52 +55,61 @@ class Imu:
     @property
     def accel_bias_flu(self) -> tuple[float, float, float]:
         """The accelerometer's bias now, fixed part included [m/s^2; FLU]."""
-        fx, fy, fz = frames.paper_body_from_frd(*self.config.acc_bias_frd_m_s2)
+        fixed = self.config.acc_bias_frd_m_s2
+        if fixed != self._fixed_frd:
+            self._fixed_frd, self._fixed_flu = fixed, frames.paper_body_from_frd(*fixed)
+        fx, fy, fz = self._fixed_flu
         b = self.acc_bias
         return (b[0] + fx, b[1] + fy, b[2] + fz)
 
     def read(self, t_us: int, state) -> ImuReading | None:
-        """The reading at t_us from the plant state (12 elements, paper frame)."""
+        """The reading at t_us from the plant state (12 elements, paper frame).  The hot
+        path of realistic sensors (400 Hz): written out in floats, one block of draws."""
         c = self.config
+        vx, vy, vz = state[3], state[4], state[5]
         if self._t_prev_us is None:
             dt = 1.0 / c.physics_hz
-            vel = (state[3], state[4], state[5])
-            a = (0.0, 0.0, 0.0)
+            ax = ay = az = 0.0
         else:
             dt = (t_us - self._t_prev_us) * 1e-6
             if dt <= 0.0:
                 return self.last
-            vel = (state[3], state[4], state[5])
             v0 = self._v_prev
-            a = ((vel[0] - v0[0]) / dt, (vel[1] - v0[1]) / dt, (vel[2] - v0[2]) / dt)
-        self._t_prev_us, self._v_prev = t_us, vel
-        n = self._n.next
+            ax, ay, az = (vx - v0[0]) / dt, (vy - v0[1]) / dt, (vz - v0[2]) / dt
+        self._t_prev_us, self._v_prev = t_us, (vx, vy, vz)
+        n0, n1, n2, n3, n4, n5, n6, n7, n8, n9, n10, n11 = self._n.take(12)
         sqdt = math.sqrt(dt)
         # bias random walks over the interval
         kg, ka = c.gyro_bias_rw * sqdt, c.acc_bias_rw * sqdt
         bg, ba = self.gyro_bias, self.acc_bias
-        for i in range(3):
-            bg[i] += kg * n()
-            ba[i] += ka * n()
+        bg[0] += kg * n0
+        bg[1] += kg * n1
+        bg[2] += kg * n2
+        ba[0] += ka * n3
+        ba[1] += ka * n4
+        ba[2] += ka * n5
         sg, sa = c.gyro_density / sqdt, c.acc_density / sqdt
         gs, gmax = 1.0 + c.gyro_scale, c.gyro_max_rad_s
         if self.gyro_fault == "off":
             gx = gy = gz = NAN
         else:
-            gx = _clip(gs * state[9] + bg[0] + sg * n(), gmax)
-            gy = _clip(gs * state[10] + bg[1] + sg * n(), gmax)
-            gz = _clip(gs * state[11] + bg[2] + sg * n(), gmax)
+            gx = gs * state[9] + bg[0] + sg * n6
+            gy = gs * state[10] + bg[1] + sg * n7
+            gz = gs * state[11] + bg[2] + sg * n8
+            if not (-gmax <= gx <= gmax and -gmax <= gy <= gmax and -gmax <= gz <= gmax):
+                gx, gy, gz = _clip(gx, gmax), _clip(gy, gmax), _clip(gz, gmax)
         if self.accel_fault == "off":
-            ax = ay = az = NAN
+            fx = fy = fz = NAN
         else:
-            fx, fy, fz = body_from_ground(state[6], state[7], state[8],
-                                          (a[0], a[1], a[2] + GRAVITY_M_S2))
+            fx, fy, fz = body_from_ground(state[6], state[7], state[8], (ax, ay, az + GRAVITY_M_S2))
             bx, by, bz = self.accel_bias_flu
             s, amax = 1.0 + c.acc_scale, c.acc_max_m_s2
-            ax = _clip(s * fx + bx + sa * n(), amax)
-            ay = _clip(s * fy + by + sa * n(), amax)
-            az = _clip(s * fz + bz + sa * n(), amax)
-        self.last = ImuReading(gx, gy, gz, ax, ay, az, dt, IMU_TEMPERATURE_C)
+            fx = s * fx + bx + sa * n9
+            fy = s * fy + by + sa * n10
+            fz = s * fz + bz + sa * n11
+            if not (-amax <= fx <= amax and -amax <= fy <= amax and -amax <= fz <= amax):
+                fx, fy, fz = _clip(fx, amax), _clip(fy, amax), _clip(fz, amax)
+        self.last = ImuReading(gx, gy, gz, fx, fy, fz, dt, IMU_TEMPERATURE_C)
         return self.last
 
 

@@ -27,6 +27,7 @@ class Mag:
     def __init__(self, config: SensorConfig, normal: NormalStream):
         self.config = config
         self._n = normal
+        self.fault = "ok"
         self._next_us = 0
         self._seq = 0
         self.last: MagReading | None = None

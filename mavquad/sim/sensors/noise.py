@@ -36,6 +36,16 @@ class NormalStream:
         self._i += 1
         return v
 
+    def take(self, k: int) -> list[float]:
+        """The next k draws at once (the same numbers k calls of next() would give)."""
+        i = self._i
+        if i + k > len(self._buf):
+            rest = self._buf[i:]
+            self._buf = rest + self._rng.standard_normal(_BLOCK).tolist()
+            i = 0
+        self._i = i + k
+        return self._buf[i:i + k]
+
 
 def check_fault(name: str) -> str:
     """The fault name if this version models it; else ValueError saying why."""
@@ -47,16 +57,15 @@ def check_fault(name: str) -> str:
 
 
 class FaultField:
-    """A `fault` attribute that accepts only modelled faults."""
+    """A `fault` attribute that accepts only modelled faults.  Reading it is a plain
+    instance-dict lookup (a data descriptor without __get__: the hot path pays nothing);
+    each model sets it to "ok" in its __init__."""
 
     def __set_name__(self, owner, name):
-        self._slot = "_" + name
-
-    def __get__(self, obj, objtype=None):
-        return self if obj is None else getattr(obj, self._slot, "ok")
+        self._name = name
 
     def __set__(self, obj, value):
-        setattr(obj, self._slot, check_fault(value))
+        obj.__dict__[self._name] = check_fault(value)
 
 
 def body_from_ground(phi: float, theta: float, psi: float, v) -> tuple[float, float, float]:
