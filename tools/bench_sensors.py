@@ -7,8 +7,9 @@
 2. the estimator against the truth (position, velocity, attitude RMS and max) in the
    standard step (1, 1, -1 m, 30 deg yaw) and in a 4-waypoint mission (a square of --side m
    at 10 m in AUTO, `mavquad run`'s Session in memory, armed when the estimator allows);
-3. the tuned gains' standard step with noise: rise, settling, overshoot per degree of
-   freedom (the standard 2 cm / 0.5 deg band, and a band at 3x the hover noise);
+3. the tuned gains' standard step with noise: settling and overshoot per degree of
+   freedom (the standard 2 cm / 0.5 deg band, and the band the noise allows: the largest
+   true position error of section 1's hovers, 2 deg in yaw);
 4. the cost: sim flat out (vehicle seconds per wall second) hovering, ideal and realistic,
    and the sensors + estimator per control tick.  MAVLink run's factor: tools/bench_mavlink.py.
 
@@ -94,6 +95,7 @@ def square_mission(side_m: float, seed: int):
             f.write("\n".join(lines) + "\n")
         s = Session([], home=HOME, mission_path=path, sensors="realistic", seed=seed)
     c, v = s.commander, s.vehicle
+    v.params.update({"AUTO_OPTIONS": 1})            # arm in AUTO (ArduCopter's bit 0)
     armed_at = None
     est = ErrorLog()
     while v.t_us < 300_000_000:
@@ -179,6 +181,23 @@ def tick_cost(n: int = 4000) -> tuple[float, float]:
     return statistics.median(reads), statistics.median(updates)
 
 
+def ekf_prediction_us(n: int = 5000) -> float:
+    """Median cost [us] of one 24 x 24 covariance prediction in numpy (the alternative's
+    floor: the full EKF also needs its fusions, the state prediction and the output
+    predictor on top)."""
+    rng = np.random.default_rng(0)
+    F = np.eye(24) + 1e-3 * rng.random((24, 24))
+    Q = 1e-6 * np.eye(24)
+    out = []
+    for _ in range(5):
+        P = np.eye(24)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            P = F @ P @ F.T + Q
+        out.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(out)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=3)
@@ -188,7 +207,7 @@ def main() -> None:
     seeds = list(range(1, args.seeds + 1))
 
     print(f"1. hover at 10 m, {args.hover_s:g} s after 3 s, seeds {seeds}: true position error, true tilt")
-    noise = []
+    noise = []          # each realistic hover's max true position error
     for sensors in ("ideal", "realistic"):
         for seed in seeds if sensors == "realistic" else seeds[:1]:
             err, tilt, est = hover(sensors, seed, args.hover_s)
@@ -196,11 +215,11 @@ def main() -> None:
                   f"tilt {rms(tilt) * DEG:.2f} RMS / {max(tilt) * DEG:.2f} max deg")
             if sensors == "realistic":
                 print("     " + est.line("estimator - truth"))
-                noise.append(rms(err))
-    band_m = 3.0 * statistics.mean(noise)
+                noise.append(max(err))
+    band_m = max(noise)           # where the noise alone keeps the hovering vehicle
 
     print("2. estimator - truth")
-    band_rad = math.radians(2.0)
+    band_rad = math.radians(2.0)  # the hover's yaw estimate error is up to 1.6 deg
     tables = {}
     for seed in seeds:
         rows, est = step_table(seed, band_m, band_rad)
@@ -212,7 +231,7 @@ def main() -> None:
               f"  armed at {armed_at / 1e6:.1f} s, mission over at {end / 1e6:.1f} s")
 
     print(f"3. the tuned gains' standard step (1, 1, -1 m, 30 deg), 8 s: settling in the standard band "
-          f"(2 cm / 0.5 deg) | in +-{band_m:.2f} m / +-2 deg (3x the hover noise), overshoot")
+          f"(2 cm / 0.5 deg) | in +-{band_m:.2f} m / +-2 deg (the largest hover error with noise), overshoot")
     for seed in seeds:
         for sensors in ("ideal", "realistic"):
             if sensors == "ideal" and seed != seeds[0]:
@@ -234,6 +253,8 @@ def main() -> None:
     read_us, est_us = tick_cost()
     print(f"   per control tick (400 Hz): sensors read {read_us:.1f} us, estimator update {est_us:.1f} us "
           f"= {(read_us + est_us) * 400 / 1000:.1f} ms per vehicle second")
+    print(f"   for scale: one covariance prediction F P F^T + Q of a 24-state EKF (EKF2's size) in "
+          f"numpy: {ekf_prediction_us():.1f} us")
 
 
 if __name__ == "__main__":

@@ -75,6 +75,8 @@ class Estimator:
         self._gps_track: deque = deque(maxlen=TILT_BASELINE_FIXES + 1)
         self._gyro_sum = [0.0, 0.0, 0.0, 0]     # boot gyro calibration: sums, count
         self._weights = ()
+        self._status_key = None
+        self._status = NOT_STARTED
         self._read_params()
         params.subscribe(lambda name, _v: self._read_params()
                          if name.startswith(("ATT_W_", "EST_")) else None)
@@ -257,6 +259,16 @@ class Estimator:
 
     # --- what it says about itself -------------------------------------------------------
     def status(self, t_us: int) -> EstimatorStatus:
+        """The status now (kept until the next update or a later time: the telemetry and
+        the arming checks ask several times per tick)."""
+        key = (t_us, self._last_t_us)
+        if key == self._status_key:
+            return self._status
+        self._status_key = key
+        self._status = self._compute_status(t_us)
+        return self._status
+
+    def _compute_status(self, t_us: int) -> EstimatorStatus:
         if self.nav is None:
             return NOT_STARTED._replace(gyro_ok=self._imu_ok[0], accel_ok=self._imu_ok[1],
                                         mag_ok=t_us - self._mag_rx_us <= STALE_US,

@@ -41,19 +41,34 @@ class Covariance:
         self.P = [[p_var, 0.0, 0.0], [0.0, v_var, 0.0], [0.0, 0.0, b_var]]
 
     def predict(self, dt: float, qa: float, qb: float) -> None:
+        """P = F P F^T + Q over dt, written out (F and Q in the module docstring)."""
         if dt <= 0.0:
             return
-        P = self.P
+        (p00, p01, p02), (_, p11, p12), (_, _, p22) = self.P
         h = -0.5 * dt * dt
-        F = ((1.0, dt, h), (0.0, 1.0, -dt), (0.0, 0.0, 1.0))
-        FP = [[sum(F[i][k] * P[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-        N = [[sum(FP[i][k] * F[j][k] for k in range(3)) for j in range(3)] for i in range(3)]
+        # A = F P (rows of F: [1, dt, h], [0, 1, -dt], [0, 0, 1])
+        a00 = p00 + dt * p01 + h * p02
+        a01 = p01 + dt * p11 + h * p12
+        a02 = p02 + dt * p12 + h * p22
+        a11 = p11 - dt * p12
+        a12 = p12 - dt * p22
+        # N = A F^T, symmetric
+        n00 = a00 + dt * a01 + h * a02
+        n01 = a01 - dt * a02
+        n02 = a02
+        n11 = a11 - dt * a12
+        n12 = a12
         d2 = dt * dt
         d3, d4, d5 = d2 * dt, d2 * d2, d2 * d2 * dt
-        Q = ((qa * d3 / 3 + qb * d5 / 20, qa * d2 / 2 + qb * d4 / 8, -qb * d3 / 6),
-             (qa * d2 / 2 + qb * d4 / 8, qa * dt + qb * d3 / 3, -qb * d2 / 2),
-             (-qb * d3 / 6, -qb * d2 / 2, qb * dt))
-        self.P = [[N[i][j] + Q[i][j] for j in range(3)] for i in range(3)]
+        q01 = qa * d2 / 2 + qb * d4 / 8
+        q02, q12 = -qb * d3 / 6, -qb * d2 / 2
+        n00 += qa * d3 / 3 + qb * d5 / 20
+        n01 += q01
+        n02 += q02
+        n11 += qa * dt + qb * d3 / 3
+        n12 += q12
+        n22 = p22 + qb * dt
+        self.P = [[n00, n01, n02], [n01, n11, n12], [n02, n12, n22]]
 
     def innovation_var(self, i: int, r: float) -> float:
         return self.P[i][i] + r

@@ -30,6 +30,7 @@ class Mag:
         self.fault = "ok"
         self._next_us = 0
         self._seq = 0
+        self._field_key = self._field = None
         self.last: MagReading | None = None
 
     def read(self, t_us: int, state) -> MagReading | None:
@@ -39,7 +40,11 @@ class Mag:
             return None
         if t_us >= self._next_us:
             self._next_us = (t_us // MAG_PERIOD_US + 1) * MAG_PERIOD_US
-            field = frames.paper_from_ned(*earth_field_ned(c.mag_dec_rad, c.mag_inc_rad, c.mag_int_gauss))
+            key = (c.mag_dec_rad, c.mag_inc_rad, c.mag_int_gauss)
+            if key != self._field_key:        # the field changes only with SIM_MAG_*
+                self._field_key = key
+                self._field = frames.paper_from_ned(*earth_field_ned(*key))
+            field = self._field
             bx, by, bz = body_from_ground(state[6], state[7], state[8], field)
             ox, oy, oz = frames.paper_body_from_frd(*c.mag_ofs_frd_gauss)
             n, s = self._n.next, c.mag_rnd_gauss
