@@ -133,5 +133,9 @@ PROFILE_ALIASES: dict[str, list[tuple[str, str, float]]] = {
         ("COM_DL_LOSS_T", "FS_GCS_TIMEOUT", 1.0),        # s, data-link loss (failsafes.py)
         ("GF_MAX_HOR_DIST", "FENCE_RADIUS", 1.0),        # m (geofence.py)
         ("GF_MAX_VER_DIST", "FENCE_ALT_MAX", 1.0),       # m
+        # the simulated GPS (mavquad/sim/sensors): PX4's sensor_gps_sim parameters.yaml
+        ("SIM_GPS_USED", "SIM_GPS_NUMSATS", 1.0),        # satellites used (a fix from 4)
+        ("EKF2_GPS_DELAY", "EST_GPS_DELAY", 1.0),        # ms (EKF2's GPS measurement delay)
+        ("EKF2_MAG_DECL", "EST_MAG_DEC", 1.0),           # deg
     ],
 }
