@@ -26,9 +26,13 @@ def test_parameter_names_fit_mavlink_and_aliases_point_at_real_names():
     assert all(len(n) <= 16 for n in names)
     assert {"PILOT_TKO_ALT_M", "WP_SPD", "LAND_SPD_MS", "RTL_ALT_M", "DISARM_DELAY", "BATT_CAPACITY"} <= names
     assert not names & {d.name for d in CASCADE_PARAMS}
-    for aliases in PROFILE_ALIASES.values():             # (ANGLE_MAX_DEG is the cascade's)
+    from firmware_sim.estimator import ESTIMATOR_PARAMS
+    from mavquad.sim.sensors import SENSOR_PARAMS
+    # aliases may name the cascade's (ANGLE_MAX_DEG), the estimator's and the sensors' too
+    targets = names | {d.name for d in CASCADE_PARAMS + ESTIMATOR_PARAMS + SENSOR_PARAMS}
+    for aliases in PROFILE_ALIASES.values():
         for alias, ours, scale in aliases:
-            assert ours in names | {d.name for d in CASCADE_PARAMS} and len(alias) <= 16 and scale > 0
+            assert ours in targets and len(alias) <= 16 and scale > 0
 
 
 def test_disarmed_gives_no_setpoint_and_status_is_landed(rig):
