@@ -85,8 +85,12 @@ class Estimator:
     # --- one control tick --------------------------------------------------------------
     def update(self, raw: RawSensors, t_us: int) -> Estimate:
         imu = raw.imu
-        gyro_ok = imu is not None and math.isfinite(imu.gx_rad_s + imu.gy_rad_s + imu.gz_rad_s)
-        accel_ok = imu is not None and math.isfinite(imu.ax_m_s2 + imu.ay_m_s2 + imu.az_m_s2)
+        if imu is None:
+            gyro_ok = accel_ok = False
+        else:
+            gx, gy, gz, fx, fy, fz, dt, _ = imu        # unpacked once: the 400 Hz path
+            gyro_ok = math.isfinite(gx + gy + gz)
+            accel_ok = math.isfinite(fx + fy + fz)
         self._imu_ok = (gyro_ok, accel_ok)
         mag = raw.mag
         new_mag = None
@@ -97,7 +101,6 @@ class Estimator:
             return self.estimate         # nothing to propagate with: the last solution stands
         if not self.att.aligned:
             self._align(raw, new_mag, t_us)
-        dt = imu.dt_s
         if self.gyro_calibrated is None:
             self._calibrate_gyro(imu, t_us)
         att = self.att
@@ -105,7 +108,6 @@ class Estimator:
         w = self._weights
         att.update(imu, new_mag, tilt, dt, w[0], w[1], w[2], w[3])
         R = att.R
-        fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
         acc = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
                R[6] * fx + R[7] * fy + R[8] * fz - GRAVITY_M_S2)
         nav = self.nav

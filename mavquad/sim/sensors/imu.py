@@ -48,6 +48,7 @@ class Imu:
         self._acc_turn_on = [sd * n(), sd * n(), sd * n()]
         self.acc_bias = list(self._acc_turn_on)
         self._fixed_frd = self._fixed_flu = None
+        self._const = None
         self._t_prev_us: int | None = None
         self._v_prev = None
         self.last: ImuReading | None = None
@@ -62,13 +63,24 @@ class Imu:
         b = self.acc_bias
         return (b[0] + fx, b[1] + fy, b[2] + fz)
 
+    def _constants(self, c: SensorConfig) -> tuple:
+        """What read() needs of the configuration, computed once per configuration."""
+        fixed = frames.paper_body_from_frd(*c.acc_bias_frd_m_s2)
+        self._const = (c, c.gyro_bias_rw, c.acc_bias_rw, c.gyro_density, c.acc_density,
+                       1.0 + c.gyro_scale, c.gyro_max_rad_s, 1.0 + c.acc_scale, c.acc_max_m_s2,
+                       fixed, 1.0 / c.physics_hz)
+        return self._const
+
     def read(self, t_us: int, state) -> ImuReading | None:
         """The reading at t_us from the plant state (12 elements, paper frame).  The hot
         path of realistic sensors (400 Hz): written out in floats, one block of draws."""
-        c = self.config
+        k = self._const
+        if k is None or k[0] is not self.config:
+            k = self._constants(self.config)
+        _, rw_g, rw_a, dens_g, dens_a, gs, gmax, s, amax, (ox, oy, oz), dt0 = k
         vx, vy, vz = state[3], state[4], state[5]
         if self._t_prev_us is None:
-            dt = 1.0 / c.physics_hz
+            dt = dt0
             ax = ay = az = 0.0
         else:
             dt = (t_us - self._t_prev_us) * 1e-6
@@ -80,7 +92,7 @@ class Imu:
         n0, n1, n2, n3, n4, n5, n6, n7, n8, n9, n10, n11 = self._n.take(12)
         sqdt = math.sqrt(dt)
         # bias random walks over the interval
-        kg, ka = c.gyro_bias_rw * sqdt, c.acc_bias_rw * sqdt
+        kg, ka = rw_g * sqdt, rw_a * sqdt
         bg, ba = self.gyro_bias, self.acc_bias
         bg[0] += kg * n0
         bg[1] += kg * n1
@@ -88,8 +100,7 @@ class Imu:
         ba[0] += ka * n3
         ba[1] += ka * n4
         ba[2] += ka * n5
-        sg, sa = c.gyro_density / sqdt, c.acc_density / sqdt
-        gs, gmax = 1.0 + c.gyro_scale, c.gyro_max_rad_s
+        sg, sa = dens_g / sqdt, dens_a / sqdt
         if self.gyro_fault == "off":
             gx = gy = gz = NAN
         else:
@@ -102,11 +113,9 @@ class Imu:
             fx = fy = fz = NAN
         else:
             fx, fy, fz = body_from_ground(state[6], state[7], state[8], (ax, ay, az + GRAVITY_M_S2))
-            bx, by, bz = self.accel_bias_flu
-            s, amax = 1.0 + c.acc_scale, c.acc_max_m_s2
-            fx = s * fx + bx + sa * n9
-            fy = s * fy + by + sa * n10
-            fz = s * fz + bz + sa * n11
+            fx = s * fx + ba[0] + ox + sa * n9
+            fy = s * fy + ba[1] + oy + sa * n10
+            fz = s * fz + ba[2] + oz + sa * n11
             if not (-amax <= fx <= amax and -amax <= fy <= amax and -amax <= fz <= amax):
                 fx, fy, fz = _clip(fx, amax), _clip(fy, amax), _clip(fz, amax)
         self.last = ImuReading(gx, gy, gz, fx, fy, fz, dt, IMU_TEMPERATURE_C)
