@@ -198,6 +198,14 @@ def _inject(c, unit, ftype, instance):
                         condition=f"COMMAND_ACK.command=={L.MAV_CMD_INJECT_FAILURE}")
 
 
+def _inject_answer(c, unit, ftype, instance):
+    """(ACK result, the texts sent with it)."""
+    c.mav.command_long_send(1, 1, L.MAV_CMD_INJECT_FAILURE, 0, unit, ftype, instance, 0, 0, 0, 0)
+    msgs = c.advance(0.2)
+    acks = [m.result for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == L.MAV_CMD_INJECT_FAILURE]
+    return acks[0], ["".join(t for _, t in _texts(msgs))]        # chunks of 50 joined
+
+
 def test_ardupilot_dead_motor_falls_crashes_and_the_crash_check_disarms():
     c = _hover("ardupilot")
     c.param_set_send("SIM_ENGINE_FAIL", 1)                      # motor 1 dead (MUL 0)
@@ -343,3 +351,92 @@ def test_sim_refuses_a_bad_fault_before_flying():
     from mavquad.cli import main
     r = CliRunner().invoke(main, ["sim", "--to", "1,0,-10", "--duration", "1", "--fault", "rotor1@1s"])
     assert r.exit_code == 2 and "expected motorN@Ts[:F]" in r.output
+
+
+# --- sensor failures and the estimator failsafe (realistic sensors) ----------------------------
+def _hover_realistic(profile, **params):
+    c = mavquad.connect(profile=profile, sensors="realistic", params=params or None)
+    c.wait_heartbeat(timeout=2)
+    c.advance(5)                                   # the estimator converges
+    if profile == "ardupilot":
+        c.set_mode("GUIDED")
+        c.advance(0.2)
+    c.arducopter_arm()
+    c.advance(0.5)
+    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
+                            20.0 if profile == "ardupilot" else 508.0)
+    c.advance(15)
+    assert c.truth.altitude_m == pytest.approx(20.0, abs=1.0)
+    return c
+
+
+def _texts_timed(msgs, t0):
+    return [(round(m._timestamp - t0, 2), m.text) for m in msgs if m.get_type() == "STATUSTEXT"]
+
+
+def test_px4_gps_off_injection_loses_the_position_and_lands():
+    c = _hover_realistic("px4", SYS_FAILURE_EN=1)
+    t0 = c.time_s
+    ack = _inject(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_OFF, 0)
+    assert ack.result == L.MAV_RESULT_ACCEPTED
+    texts = _texts_timed(c.advance(10), t0)
+    lost = [t for t, text in texts if text == "Position estimate lost: LAND"]
+    assert lost and 1.0 < lost[0] < 8.0, texts        # the estimator dead-reckons a while first
+    assert c._session.commander.mode == "LAND"
+    # GPS back (OK): the injection is undone; the failsafe's LAND stays (PX4's fallback does)
+    assert _inject(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_OK, 0).result == L.MAV_RESULT_ACCEPTED
+    assert c._session.vehicle.sensors.gps.fault == "ok"
+    c.close()
+
+
+@pytest.mark.parametrize("action, mode", [(1, "LAND"), (2, "ALT_HOLD")])
+def test_ardupilot_gps_disabled_is_an_ekf_failsafe(action, mode):
+    c = _hover_realistic("ardupilot", FS_EKF_ACTION=action)
+    t0 = c.time_s
+    c.param_set_send("SIM_GPS_DISABLE", 1)
+    texts = _texts_timed(c.advance(12), t0)
+    words = [text for _, text in texts]
+    assert "EKF variance" in words and f"EKF Failsafe: changed to {mode} Mode" in words, texts
+    assert c._session.commander.mode == mode
+    c.close()
+
+
+def test_ardupilot_ekf_failsafe_leaves_stabilize_alone():
+    c = mavquad.connect(profile="ardupilot", sensors="realistic")
+    c.wait_heartbeat(timeout=2)
+    c.advance(5)
+    c.arducopter_arm()                                # STABILIZE, throttle at zero
+    c.advance(0.5)
+    for _ in range(40):                               # a little throttle: off the ground
+        c.mav.manual_control_send(1, 0, 0, 700, 0, 0)
+        c.advance(0.1)
+    c.param_set_send("SIM_GPS_DISABLE", 1)
+    words = []
+    for _ in range(100):
+        c.mav.manual_control_send(1, 0, 0, 520, 0, 0)
+        words += [m.text for m in c.advance(0.1) if m.get_type() == "STATUSTEXT"]
+    assert "EKF variance" in words and not any(w.startswith("EKF Failsafe") for w in words), words
+    assert c._session.commander.mode == "STABILIZE"
+    c.close()
+
+
+def test_sensor_injections_need_realistic_sensors_and_modelled_types():
+    c = mavquad.connect(profile="px4", params={"SYS_FAILURE_EN": 1})          # ideal sensors
+    c.wait_heartbeat(timeout=2)
+    result, texts = _inject_answer(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_OFF, 0)
+    assert result == L.MAV_RESULT_UNSUPPORTED and texts == [
+        "failure injection: gps: ideal sensors (--sensors realistic)"], texts
+    c.close()
+    c = mavquad.connect(profile="px4", sensors="realistic", params={"SYS_FAILURE_EN": 1})
+    c.wait_heartbeat(timeout=2)
+    result, texts = _inject_answer(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_STUCK, 0)
+    assert result == L.MAV_RESULT_UNSUPPORTED and texts == [
+        "failure injection: gps stuck not modelled (ok, off)"], texts
+    for unit, model, attr in ((L.FAILURE_UNIT_SENSOR_BARO, "baro", "fault"),
+                              (L.FAILURE_UNIT_SENSOR_MAG, "mag", "fault"),
+                              (L.FAILURE_UNIT_SENSOR_GYRO, "imu", "gyro_fault"),
+                              (L.FAILURE_UNIT_SENSOR_ACCEL, "imu", "accel_fault")):
+        assert _inject(c, unit, L.FAILURE_TYPE_OFF, 0).result == L.MAV_RESULT_ACCEPTED
+        assert getattr(c._session.vehicle.sensors.units[model], attr) == "off"
+    assert _inject(c, L.FAILURE_UNIT_SENSOR_MAG, L.FAILURE_TYPE_OFF, 2).result == L.MAV_RESULT_UNSUPPORTED
+    c.close()

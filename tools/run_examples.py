@@ -138,6 +138,22 @@ def reach_check(lat: float, lon: float, height_m: float, within_m: float = 2.0):
     return check
 
 
+def gps_loss_check(min_alt_m: float = 15.0):
+    """failure_injection.py: after climbing, the GPS is switched off; PX4 (and the px4
+    profile) fall back from the position mode to Land once the position estimate is gone."""
+    def check(rec: dict) -> str | None:
+        top = max(rec["track"], key=lambda p: p[4]) if rec["track"] else None
+        if top is None or top[4] < min_alt_m:
+            return f"never climbed to {min_alt_m:g} m"
+        landing = [p for p in rec["track"] if p[0] > top[0] and p[1] == "LAND"]
+        if not landing:
+            return "no Land after the GPS failure"
+        rec["figures"] = (f"Land from {landing[0][4]:.1f} m (the climb's top {top[4]:.1f} m), "
+                          f"{landing[-1][4]:.1f} m when the program ended")
+        return None
+    return check
+
+
 def mode_check(mode: str, min_s: float):
     """The vehicle flew in `mode` (the tlog's mode name) for at least min_s, airborne."""
     def check(rec: dict) -> str | None:
@@ -167,7 +183,8 @@ MAVSDK_GRPC = {
         47.398036222362471, 8.5450146439425509, 10.0, 10.0)),
     # SYS_FAILURE_EN and MAV_CMD_INJECT_FAILURE (GPS off) are not simulated: the first
     # set_param_int raises DOES_NOT_EXIST, then the program hangs at exit (docstring)
-    "failure_injection.py": Example(flies=True, lands=False, timeout_s=90.0),
+    "failure_injection.py": Example(flies=True, lands=False, timeout_s=120.0,
+                                    run=("--sensors", "realistic"), check=gps_loss_check()),
     "firmware_version.py": Example(expect=r"flight_sw_major: 1, flight_sw_minor: 15"),
     "follow_me_example.py": FLY,
     # both talk to a mavsdk_server the user started (their serial:// address is unused)

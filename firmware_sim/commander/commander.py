@@ -97,7 +97,10 @@ class Commander:
         self.arbiter = ModeArbiter(self.modes, self.ctx, initial_mode)
         self._guided = self.modes["GUIDED"]
         self._auto = self.modes["AUTO"]
-        self.failsafes = Failsafes(self.ctx, self.arbiter, self._guided, self._disarm)
+        self.failsafes = Failsafes(
+            self.ctx, self.arbiter, self._guided, self._disarm,
+            estimator_status=lambda t: self.firmware.estimator_status(t) if self.firmware else None,
+            profile=self.profile)
         self.fence_monitor = FenceMonitor(self.ctx, self.arbiter)
         self.crash_check = CrashCheck(self.profile, params, self.message,
                                       lambda: self._disarm(self._arm_texts["disarmed"]))

@@ -20,6 +20,17 @@ by a STATUSTEXT and shows in the heartbeat mode.
   target is held).
 - Battery: below BATT_LOW_VOLT / BATT_CRT_VOLT for BATT_LOW_TIMER s in flight ->
   BATT_FS_LOW_ACT / BATT_FS_CRT_ACT (latched until the next arming, as ArduPilot).
+- Position estimate (realistic sensors: the estimator's status; nothing to lose with ideal
+  ones), in a mode that needs a position:
+  ardupilot (ArduCopter/ekf_check.cpp): two of the velocity, position and compass test
+  ratios at FS_EKF_THRESH or more, or no absolute position, for 1 s (EKF_CHECK_ITERATIONS_MAX
+  at 10 Hz) -> "EKF variance", then FS_EKF_ACTION: 1 LAND (default), 2 ALT_HOLD, 3 LAND even
+  in STABILIZE, announced "EKF Failsafe: changed to LAND Mode"; cleared when the estimate
+  is good again for as long (the mode stays).
+  px4 (Commander failsafe framework, modeCanRun): a mode needing a local position cannot
+  run without one -> the fallback of COM_POSCTL_NAVL: 0 Altitude with fresh stick input,
+  else Land (mavquad has no RC: MANUAL_CONTROL counts as the sticks), 1 Land.  The text is
+  mavquad's ("Position estimate lost: LAND"): PX4 reports it through its events interface.
 - Manual input: STABILIZE in flight with no MANUAL_CONTROL for MAN_TIMEOUT s -> LAND (no
   mode would hold the throttle); the climb-rate and position modes centre the sticks and
   hold, announced once.
@@ -53,6 +64,15 @@ FAILSAFE_PARAMS: list[ParamDef] = [
              "(PX4) px4 profile: an OFFBOARD setpoint stream older than this counts as lost"),
     ParamDef("COM_FAIL_ACT_T", F, 5.0, "s", 0.0, 25.0,
              "(PX4) px4 profile: hold this long after an offboard loss before COM_OBL_RC_ACT"),
+    ParamDef("FS_EKF_ACTION", I, 1, "", 1, 3,
+             "estimator failsafe action (realistic sensors): 1 LAND, 2 ALT_HOLD, 3 LAND even in "
+             "STABILIZE (ArduCopter ekf_check.cpp)"),
+    ParamDef("FS_EKF_THRESH", F, 0.8, "", 0.0, 1.0,
+             "estimator failsafe: test ratio limit (two of velocity, position, compass at or "
+             "above it; 0 disables the check)"),
+    ParamDef("COM_POSCTL_NAVL", I, 0, "", 0, 1,
+             "(PX4) px4 profile: a position mode without a position estimate falls back to "
+             "0 Altitude with stick input, else Land; 1 Land"),
     ParamDef("COM_OBL_RC_ACT", I, 4, "", 0, 5,
              "(PX4) px4 profile: mode after an offboard loss: 0 Position, 1 Altitude, 2 Manual, "
              "3 Return, 4 Land, 5 Hold (PX4's default is 0, which needs a pilot; ours lands)"),
@@ -71,8 +91,12 @@ class Failsafes:
     """The failsafe checks, run each position-loop update while armed."""
 
     def __init__(self, ctx: ModeContext, arbiter: ModeArbiter, guided: Guided,
-                 disarm: Callable[[str], None]):
+                 disarm: Callable[[str], None], estimator_status: Callable[[int], object] | None = None,
+                 profile: str = "ardupilot"):
+        """estimator_status(t_us): the estimator's EstimatorStatus (None: ideal sensors)."""
         self.ctx, self.arbiter, self.guided, self._disarm = ctx, arbiter, guided, disarm
+        self._estimator_status = estimator_status
+        self.profile = profile
         self.reset()
 
     def reset(self) -> None:
@@ -83,11 +107,16 @@ class Failsafes:
         self._sticks_lost_told = False
         self._batt_since: dict[int, int | None] = {1: None, 2: None}   # level -> below since
         self.battery_level = 0                   # 0 none, 1 low, 2 critical (latched)
+        self._ekf_bad_since: int | None = None
+        self._ekf_good_since: int | None = None
+        self.ekf_failsafe = False
 
     def armed(self) -> None:
-        """At arming: no failsafe, the battery latch released."""
+        """At arming: no failsafe, the battery latch and the estimator failsafe released."""
         self.battery_level = 0
         self.active = None
+        self._ekf_bad_since = self._ekf_good_since = None
+        self.ekf_failsafe = False
 
     # --- inputs from the MAVLink layer ------------------------------------------------
     def gcs_heartbeat(self) -> None:
@@ -106,6 +135,7 @@ class Failsafes:
         self._check_offboard()
         self._check_manual()
         self._check_battery()
+        self._check_estimator()
 
     def _take_over(self, cause: str, mode: str, text: str) -> None:
         self.ctx.message(SEV_CRITICAL, text)
@@ -188,6 +218,62 @@ class Failsafes:
               and ctx.flight.flying and not self._sticks_lost_told):
             self._sticks_lost_told = True
             ctx.message(SEV_WARNING, "Manual control lost: sticks centred, holding")
+
+    def _check_estimator(self) -> None:
+        est = self._estimator_status(self.ctx.t_us) if self._estimator_status else None
+        if est is None:
+            return
+        if self.profile == "px4":
+            self._px4_position(est)
+            return
+        ctx = self.ctx
+        p, t = ctx.params, ctx.t_us
+        limit = p["FS_EKF_THRESH"]
+        if limit <= 0.0:
+            self._ekf_bad_since = self._ekf_good_since = None
+            return
+        over = sum(r >= limit for r in (est.vel_ratio, est.pos_ratio, est.mag_ratio))
+        bad = over >= 2 or not est.pos_horiz_ok
+        if not bad:
+            self._ekf_bad_since = None
+            if self.ekf_failsafe:
+                if self._ekf_good_since is None:
+                    self._ekf_good_since = t
+                elif t - self._ekf_good_since >= 1e6:
+                    self.ekf_failsafe = False       # cleared: the mode stays (ArduCopter)
+            return
+        self._ekf_good_since = None
+        if self.ekf_failsafe:
+            return
+        if self._ekf_bad_since is None:
+            self._ekf_bad_since = t
+            return
+        if t - self._ekf_bad_since < 1e6:
+            return
+        self.ekf_failsafe = True
+        ctx.message(SEV_CRITICAL, "EKF variance")
+        action = int(p["FS_EKF_ACTION"])
+        active = self.arbiter.active
+        if not active.requires_position and action != 3:
+            return                                   # STABILIZE, ALT_HOLD fly on
+        if self.arbiter.mode == "LAND":
+            return                                   # lands already (without GPS now)
+        mode = "ALT_HOLD" if action == 2 else "LAND"
+        self._take_over("ekf", mode, f"EKF Failsafe: changed to {mode} Mode")
+
+    def _px4_position(self, est) -> None:
+        ctx = self.ctx
+        if est.pos_horiz_ok:
+            return
+        active = self.arbiter.active
+        if not active.requires_position or self.arbiter.mode == "LAND":
+            return
+        fs = self.active
+        if fs is not None and fs.cause == "position":
+            return
+        sticks = ctx.sticks_fresh() and est.pos_vert_ok
+        mode = "ALT_HOLD" if (int(ctx.params["COM_POSCTL_NAVL"]) == 0 and sticks) else "LAND"
+        self._take_over("position", mode, f"Position estimate lost: {mode}")
 
     def _check_battery(self) -> None:
         ctx = self.ctx

@@ -44,8 +44,6 @@ ARDUPILOT_INERT: list[ParamDef] = [
     _inert("SYSID_MYGCS", I, 255, "", 1, 255, "ground station id that owns the vehicle"),
     # failsafes mavquad has no input for
     _inert("FS_THR_ENABLE", I, 0, "", 0, 7, "RC throttle failsafe (mavquad has no receiver)"),
-    _inert("FS_EKF_ACTION", I, 1, "", 0, 3, "EKF failsafe action"),
-    _inert("FS_EKF_THRESH", F, 0.8, "", 0.0, 1.0, "EKF failsafe variance threshold"),
     _inert("FS_OPTIONS", I, 0, "", 0, 1023, "failsafe options bitmask"),
     # flight-mode switch (ArduCopter/Parameters.cpp FLTMODE1..6, FLTMODE_CH)
     *[_inert(f"FLTMODE{i}", I, 0, "", 0, 28, f"flight mode of switch position {i}") for i in range(1, 7)],

@@ -34,7 +34,7 @@ from typing import Any
 
 from pymavlink import mavutil
 
-from mavquad.api.options import check_home, check_profile
+from mavquad.api.options import check_home, check_profile, check_sensors
 from mavquad.api.truth import Truth, truth_from_plant
 
 DEFAULT_BLOCKING_LIMIT_S = 3600.0
@@ -51,6 +51,7 @@ class LockstepConnection(mavutil.mavfile):
                  home: tuple[float, float, float] | None = None,
                  params: str | os.PathLike | Mapping[str, float] | None = None,
                  sysid: int = 1, log_dir: str | os.PathLike | None = None,
+                 sensors: str | None = None,
                  source_system: int = 255, source_component: int = 0,
                  dialect: str | None = None,
                  blocking_limit_s: float = DEFAULT_BLOCKING_LIMIT_S) -> None:
@@ -60,6 +61,7 @@ class LockstepConnection(mavutil.mavfile):
 
         check_profile(profile)
         home = check_home(home)
+        check_sensors(sensors)
         if dialect is not None:
             mavutil.set_dialect(dialect)          # as mavutil.mavlink_connection(dialect=)
         self._link = MemoryLink(sysid)
@@ -68,7 +70,7 @@ class LockstepConnection(mavutil.mavfile):
             self._session = Session([self._link], profile=profile, home=home,
                                     params_path=params_path, seed=seed, sysid=sysid,
                                     log_dir=os.fspath(log_dir) if log_dir else None,
-                                    log=lambda text: None, loop_cls=LockstepLoop)
+                                    log=lambda text: None, loop_cls=LockstepLoop, sensors=sensors)
         except SessionError as e:
             raise ValueError(str(e)) from None
         if isinstance(params, Mapping):
@@ -265,6 +267,8 @@ def connect(*, profile: str = "ardupilot", seed: int = 0,
     profile: "ardupilot" or "px4".  seed: the plant's noise (wind turbulence).
     params: a parameter file (.parm or QGC .params, loaded, and saved on change as
     `mavquad run --params` does) or a {name: value} mapping set before the first tick.
+    sensors: "ideal" (the cascade flies on the true state, the default) or "realistic"
+    (sensor noise and the estimator, docs/TESTING.md).
     Other keywords: sysid, log_dir (a .tlog there), source_system, source_component,
     dialect, blocking_limit_s (see LockstepConnection)."""
     return LockstepConnection(profile=profile, seed=seed, home=home, params=params, **kwargs)

@@ -14,7 +14,7 @@ import os
 from collections.abc import Iterator, Sequence
 
 from mavquad.api.lockstep import DEFAULT_BLOCKING_LIMIT_S, LockstepConnection
-from mavquad.api.options import check_home, check_profile
+from mavquad.api.options import check_home, check_profile, check_sensors
 
 
 class LockstepFleet(Sequence):
@@ -24,7 +24,8 @@ class LockstepFleet(Sequence):
     def __init__(self, count: int, *, profile: str = "ardupilot", seed: int = 0,
                  home: tuple[float, float, float] | None = None, instance: int = 0,
                  spacing_m: float = 5.0, layout: str = "line",
-                 log_dir: str | os.PathLike | None = None, source_system: int = 255,
+                 log_dir: str | os.PathLike | None = None, sensors: str | None = None,
+                 source_system: int = 255,
                  blocking_limit_s: float = DEFAULT_BLOCKING_LIMIT_S) -> None:
         from mavquad.host.fleet import FleetSession
         from mavquad.host.instances import FleetError, layout_fleet
@@ -34,6 +35,7 @@ class LockstepFleet(Sequence):
 
         check_profile(profile)
         home = check_home(home)
+        check_sensors(sensors)
         if isinstance(count, bool) or not isinstance(count, int):
             raise ValueError(f"count must be an integer, got {count!r}")
         try:
@@ -48,7 +50,8 @@ class LockstepFleet(Sequence):
         links = [[MemoryLink(m.sysid, link_id=k)] for k, m in enumerate(members)]
         try:
             self._session = FleetSession(members, links, profile=profile, seed=seed,
-                                         log=lambda text: None, loop_cls=LockstepLoop)
+                                         log=lambda text: None, loop_cls=LockstepLoop,
+                                         sensors=sensors)
         except SessionError as e:
             raise ValueError(str(e)) from None
         loop = self._session.loop

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 PROFILES = ("ardupilot", "px4")
+SENSORS = ("ideal", "realistic")
 CLIENTS = ("pymavlink", "mavsdk", "mavproxy", "dronekit")
 
 
@@ -36,3 +37,10 @@ def check_speed(speed: float) -> float:
     if not 0.01 <= v <= 1000.0:
         raise ValueError(f"speed {speed!r} out of range (0.01 .. 1000 times real time)")
     return v
+
+
+def check_sensors(sensors: str | None) -> str | None:
+    """None (the command's default), "ideal" or "realistic"."""
+    if sensors is not None and sensors not in SENSORS:
+        raise ValueError(f"sensors must be one of {', '.join(SENSORS)}, got {sensors!r}")
+    return sensors

@@ -33,7 +33,7 @@ import threading
 import time
 from collections.abc import Mapping, Sequence
 
-from mavquad.api.options import CLIENTS, check_home, check_profile, check_speed
+from mavquad.api.options import CLIENTS, check_home, check_profile, check_sensors, check_speed
 from mavquad.api.truth import Truth
 
 TRANSPORTS = ("tcp", "udp")
@@ -113,16 +113,19 @@ class Vehicle(_Served):
     `mavquad run --params`), or a {name: value} mapping written to a .parm of this
     vehicle's own (names as in a --params file, docs/PARAMS.md).
     log_dir: write a .tlog there (`tlog_path`).  mission: a mission file loaded at start.
-    sysid: the vehicle's MAVLink system id.  extra_args: more `mavquad run` options.
+    sysid: the vehicle's MAVLink system id.  sensors: "ideal" or "realistic" (`mavquad run
+    --sensors`; None: its default).  extra_args: more `mavquad run` options.
     start: False to construct without starting (call `start()`)."""
 
     def __init__(self, profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
                  home: Sequence[float] | None = None,
                  params: str | os.PathLike | Mapping[str, float] | None = None, *,
                  sysid: int = 1, log_dir: str | os.PathLike | None = None,
-                 mission: str | os.PathLike | None = None, extra_args: Sequence[str] = (),
+                 mission: str | os.PathLike | None = None, sensors: str | None = None,
+                 extra_args: Sequence[str] = (),
                  start_timeout_s: float = 20.0, start: bool = True) -> None:
         self.profile = check_profile(profile)
+        self.sensors = check_sensors(sensors)
         self.speed = check_speed(speed)
         self.seed = int(seed)
         self.home = check_home(home)
@@ -155,6 +158,8 @@ class Vehicle(_Served):
             args += ["--log", self.log_dir]
         if self.mission is not None:
             args += ["--mission", self.mission]
+        if self.sensors is not None:
+            args += ["--sensors", self.sensors]
         return args + list(self.extra_args)
 
     def _prepare_params(self) -> None:
@@ -354,6 +359,7 @@ class Fleet(Sequence):
     def __init__(self, count: int, profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
                  home: Sequence[float] | None = None, *, spacing_m: float = 5.0,
                  layout: str = "line", log_dir: str | os.PathLike | None = None,
+                 sensors: str | None = None,
                  extra_args: Sequence[str] = (), start_timeout_s: float = 60.0,
                  start: bool = True) -> None:
         if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= 250:
@@ -364,6 +370,7 @@ class Fleet(Sequence):
             raise ValueError(f"spacing_m {spacing_m!r}: a distance in metres, 0 or more")
         self.count = count
         self.profile = check_profile(profile)
+        self.sensors = check_sensors(sensors)
         self.speed = check_speed(speed)
         self.seed = int(seed)
         self.home = check_home(home)
@@ -389,6 +396,8 @@ class Fleet(Sequence):
             args += ["--home", ",".join(repr(v) for v in self.home)]
         if self.log_dir is not None:
             args += ["--log", self.log_dir]
+        if self.sensors is not None:
+            args += ["--sensors", self.sensors]
         return args + list(self.extra_args)
 
     def start(self) -> "Fleet":

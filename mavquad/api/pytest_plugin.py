@@ -13,7 +13,7 @@ Fixtures (function scope, one vehicle per test):
 
 Options: `--mavquad-profile ardupilot|px4` (default ardupilot), `--mavquad-speed X` (the
 process vehicle's pace, default 1), `--mavquad-seed N`.  One test can ask for its own
-with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=)`
+with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=, sensors=)`
 (the fleet: `count=`, `spacing_m=` instead of `params=`).
 
 Each vehicle writes a .tlog into the test's own temporary directory (pytest's
@@ -50,7 +50,7 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line(
-        "markers", "mavquad(profile=, speed=, seed=, home=, params=, count=, spacing_m=): the "
+        "markers", "mavquad(profile=, speed=, seed=, home=, params=, sensors=, count=, spacing_m=): the "
                    "vehicle(s) of this test's mavquad_vehicle / mavquad_lockstep / mavquad_fleet")
     speed = config.getoption("mavquad_speed", 1.0)
     if speed is not None and not 0.01 <= speed <= 1000.0:
@@ -70,7 +70,7 @@ def _settings(request: pytest.FixtureRequest, lockstep: bool, fleet: bool = Fals
         if marker.args:
             pytest.fail("mavquad marker: keywords only, e.g. @pytest.mark.mavquad(profile='px4')",
                         pytrace=False)
-        allowed = {"profile", "seed", "home"} | (set() if lockstep else {"speed"}) | (
+        allowed = {"profile", "seed", "home", "sensors"} | (set() if lockstep else {"speed"}) | (
             {"count", "spacing_m"} if fleet else {"params"})
         ignored = ({"speed"} if lockstep else set()) | ({"params"} if fleet else {"count", "spacing_m"})
         unknown = set(marker.kwargs) - allowed - ignored

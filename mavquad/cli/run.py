@@ -139,10 +139,6 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
     home = _parse_home(home_text) if given else None
     _console_to_stderr(quiet)
     if count != 1 or instance is not None:
-        if sensors != "ideal" and count != 1:
-            # the fleet's batch plant steps every vehicle at once; its sensors are not wired yet
-            raise click.BadParameter("--sensors realistic flies one vehicle (not with --count)",
-                                     param_hint="'--sensors'")
         _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
                    count, instance, spacing_m, layout, port_step, stats_out, sensors)
         return
@@ -235,6 +231,7 @@ def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, se
                                   log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
             else:
                 session = FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
+                                       sensors=sensors,
                                        mission_path=mission_path)
         except SessionError as e:
             raise click.ClickException(str(e)) from None

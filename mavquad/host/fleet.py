@@ -111,13 +111,15 @@ class FleetSession:
     """N vehicles (mavquad.host.instances.Member each) on their opened links, one loop.
 
     `links_per_member[k]` are vehicle k's opened links, whose link_id is their index in the
-    concatenation of all (the loop's list).  Each vehicle's plant noise is seeded with
-    `seed + k`, so vehicles differ and the fleet is deterministic for a seed."""
+    concatenation of all (the loop's list).  Each vehicle's plant and sensor noise is
+    seeded with `seed + k`, so vehicles differ and the fleet is deterministic for a seed.
+    sensors: "ideal" or "realistic" for every vehicle (each reads its own plant, which the
+    batch physics keeps current)."""
 
     def __init__(self, members: Sequence[Member], links_per_member: Sequence[Sequence], *,
                  profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
                  mission_path=None, log=None, loop_cls: type[RunLoop] = RunLoop,
-                 batch_min: int = BATCH_MIN_VEHICLES):
+                 batch_min: int = BATCH_MIN_VEHICLES, sensors: str | None = None):
         self.members = list(members)
         self.links = [link for links in links_per_member for link in links]
         self.profile = profile
@@ -126,7 +128,7 @@ class FleetSession:
         for k, m in enumerate(self.members):
             self.vehicles.append(VehicleAssembly(
                 sysid=m.sysid, profile=profile, home=m.home, params_path=m.params_path,
-                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path))
+                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path, sensors=sensors))
         ids = [[link.link_id for link in links] for links in links_per_member]
         self.consoles = [Console(list(links), v.commander, who=f"sysid {v.sysid}: ")
                          for v, links in zip(self.vehicles, links_per_member)]

@@ -115,7 +115,8 @@ class VehicleAssembly:
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
-        self.failures = Failures(self.plant, self.battery, self.params)
+        self.failures = Failures(self.plant, self.battery, self.params,
+                                 sensor_suite=lambda: getattr(self, "vehicle", None) and self.vehicle.sensors)
         # the vehicle's rate check, before the firmware's rate groups are built from them
         # (the table's ranges and rules hold the same: a value that breaks it was refused
         # when set or loaded, so this is a one-line error, never a traceback)

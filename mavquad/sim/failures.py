@@ -8,8 +8,11 @@
   mavlink_receiver.cpp does, and calls `inject`), with what PX4 SITL's handlers accept:
   motors (FailureInjector.cpp: OK and OFF, instance 0 = all, 1..4 one motor), the battery
   (BatterySimulator.cpp: OFF forces the empty voltage, OK restores; instance 0 only).
-  Each handled unit is ACCEPTED or UNSUPPORTED as there; sensor units are answered by the
-  sensor models where they exist (`sensor_faults`), else UNSUPPORTED with a reason.
+  Each handled unit is ACCEPTED or UNSUPPORTED as there.  The sensors (SimulatorMavlink.cpp
+  check_failure_injections: gyro, accel, mag, baro, gps with OFF and OK, instance 0 = all;
+  PX4 also takes STUCK / WRONG / DRIFT for some, which mavquad's sensor models do not model
+  yet: UNSUPPORTED with that reason) act on the realistic sensor suite's fault fields
+  (`sensor_suite()`); with ideal sensors there is no sensor to fail: UNSUPPORTED, saying so.
 
 A failure shows where it would on the real vehicle: in the plant (a dead motor's thrust is
 gone, the mixer saturates and the vehicle yaws and falls as it would) and the battery
@@ -36,24 +39,31 @@ FAILURE_PARAMS: list[ParamDef] = [
              "thrust factor of the SIM_ENGINE_FAIL motors (0 dead, 0.5 half thrust; ArduPilot SITL's)"),
 ]
 
-UNIT_NAMES = {v: k[len("FAILURE_UNIT_"):].lower() for k, v in vars(mavlink).items()
+UNIT_NAMES = {v: k[len("FAILURE_UNIT_"):].lower().split("_", 1)[1] for k, v in vars(mavlink).items()
               if k.startswith("FAILURE_UNIT_") and isinstance(v, int) and k != "FAILURE_UNIT_ENUM_END"}
 TYPE_NAMES = {v: k[len("FAILURE_TYPE_"):].lower() for k, v in vars(mavlink).items()
               if k.startswith("FAILURE_TYPE_") and isinstance(v, int) and k != "FAILURE_TYPE_ENUM_END"}
 
-# sensor_faults(unit, ftype, instance) -> (result, reason) or None (no model for that unit)
-SensorFaults = Callable[[int, int, int], "tuple[int, str | None] | None"]
+# unit -> (the suite's model name, its fault attribute, how many instances)
+SENSOR_UNITS = {
+    mavlink.FAILURE_UNIT_SENSOR_GYRO: ("imu", "gyro_fault", 1),
+    mavlink.FAILURE_UNIT_SENSOR_ACCEL: ("imu", "accel_fault", 1),
+    mavlink.FAILURE_UNIT_SENSOR_MAG: ("mag", "fault", 1),
+    mavlink.FAILURE_UNIT_SENSOR_BARO: ("baro", "fault", 1),
+    mavlink.FAILURE_UNIT_SENSOR_GPS: ("gps", "fault", 1),
+}
 
 
 class Failures:
     """The failure state of one simulated vehicle: its plant's motors and its battery."""
 
     def __init__(self, plant, battery, params: ParamStore,
-                 sensor_faults: SensorFaults | None = None):
+                 sensor_suite: Callable[[], object] | None = None):
+        """sensor_suite(): the realistic SensorSuite flown now, or None (ideal sensors)."""
         self.plant = plant
         self.battery = battery
         self.params = params
-        self.sensor_faults = sensor_faults
+        self.sensor_suite = sensor_suite
         self.injected_off = [False] * N_MOTORS          # PX4 FAILURE_TYPE_OFF per motor
         if "SIM_ENGINE_FAIL" not in params:
             params.add(FAILURE_PARAMS)
@@ -86,11 +96,21 @@ class Failures:
             return self._motor(kind, instance)
         if unit == mavlink.FAILURE_UNIT_SYSTEM_BATTERY:
             return self._battery(kind, instance)
-        if self.sensor_faults is not None:
-            answer = self.sensor_faults(unit, ftype, instance)
-            if answer is not None:
-                return answer
+        if unit in SENSOR_UNITS:
+            return self._sensor(unit, name, kind, instance)
         return UNSUPPORTED, f"failure injection: {name} is not simulated"
+
+    def _sensor(self, unit: int, name: str, kind: str, instance: int) -> tuple[int, str | None]:
+        suite = self.sensor_suite() if self.sensor_suite is not None else None
+        if suite is None:
+            return UNSUPPORTED, f"failure injection: {name}: ideal sensors (--sensors realistic)"
+        model_name, attr, count = SENSOR_UNITS[unit]
+        if not 0 <= instance <= count:
+            return UNSUPPORTED, f"failure injection: {name} {instance} does not exist (1..{count}, 0 all)"
+        if kind not in ("ok", "off"):
+            return UNSUPPORTED, f"failure injection: {name} {kind} not modelled (ok, off)"
+        setattr(suite.units[model_name], attr, kind)
+        return ACCEPTED, None
 
     def _motor(self, kind: str, instance: int) -> tuple[int, str | None]:
         if not 0 <= instance <= N_MOTORS:
