@@ -210,3 +210,16 @@ def test_large_fleets_batch_their_physics():
         fleet.advance(1.5)                  # the stream phases are spread over 1 s
         assert all(c.messages.get("HEARTBEAT") for c in fleet)
         assert fleet.by_sysid(BATCH_MIN_VEHICLES) is fleet[-1]
+
+
+def test_a_fleet_with_realistic_sensors_each_vehicle_its_own_noise():
+    with connect_fleet(2, profile="px4", sensors="realistic") as fleet:
+        fleet.advance(6.0)
+        for c in fleet:
+            hb = c.messages["HEARTBEAT"]
+            assert hb.get_srcSystem() in (1, 2)
+            assert c.messages["GPS_RAW_INT"].fix_type >= 3
+        a, b = (c.messages["HIGHRES_IMU"] for c in fleet)
+        assert (a.xgyro, a.ygyro) != (b.xgyro, b.ygyro)      # seeded seed + k: not the same noise
+        for v in fleet._session.vehicles:
+            assert v.autopilot.firmware.estimator_status(v.vehicle.t_us).pos_horiz_ok
