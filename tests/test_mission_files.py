@@ -9,8 +9,8 @@ import math
 import pytest
 from pymavlink.dialects.v20 import all as mavlink
 
-from mavquad.host.session import Session, SessionError
-from support.mission_client import home_first_rows, upload, wpl_text
+from mavquad.host.session import Session
+from support.mission_client import home_first_rows, started_without, upload, wpl_text
 from support.stack import MissionStack as Stack, fly, item, ll
 
 M = mavlink
@@ -61,17 +61,17 @@ def test_mission_option_wpl_plan_and_bad_files(tmp_path):
     assert [i.command for i in m] == [16, 22, 16] and math.isnan(m[1].p4)
     bad = tmp_path / "bad.waypoints"
     bad.write_text(wpl_text([(0, 1, 3, 31, 0, 0, 0, 0, 47.39, 8.54, 10, 1)]))   # LOITER_TO_ALT
-    with pytest.raises(SessionError, match="not supported"):
-        Session([], mission_path=str(bad))
+    # a --mission file the vehicle cannot take: reported (FILE:LINE), kept as FILE.bad, the
+    # vehicle starts without it (issue 13 part 3; it stopped the start before)
+    started_without(bad, "bad.waypoints:2: mission item 0: command 31 not supported")
     junk = tmp_path / "junk.txt"
     junk.write_text("hello\n")
-    with pytest.raises(SessionError):
-        Session([], mission_path=str(junk))
+    started_without(junk, "neither QGC WPL 110 nor a .plan")
     survey = tmp_path / "s.plan"
     survey.write_text(json.dumps({"fileType": "Plan", "mission": {"items": [
         {"type": "ComplexItem", "complexItemType": "survey"}]}}))
-    with pytest.raises(SessionError, match="survey"):
-        Session([], mission_path=str(survey))
+    started_without(survey, "survey")
+
 
 
 def test_wpl_home_at_item_0_flown_in_auto(tmp_path):

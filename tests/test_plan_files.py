@@ -14,10 +14,10 @@ from pymavlink.dialects.v20 import all as mavlink
 from firmware_sim import frames
 from firmware_sim.nav.mission import FENCE, MISSION, RALLY, Item
 from mavquad.cli import main
-from mavquad.host.session import Session, SessionError
+from mavquad.host.session import Session
 from mavquad.io.mission_file import MissionFileError, read_checked, read_mission_file
 from mavquad.io.wpl_file import format_wpl, parse_wpl
-from support.mission_client import download
+from support.mission_client import download, started_without
 from support.stack import MissionStack
 
 M = mavlink
@@ -120,17 +120,15 @@ def test_run_mission_plan_loads_fence_rally_and_home_as_if_uploaded(tmp_path):
     ({"type": "Mystery"}, "'Mystery' items are not supported"),
     (simple(16, params=(0, 0, 0, "x", 1, 2, 3)), "is not a number"),
 ])
-def test_plan_items_the_vehicle_cannot_take_stop_the_start(tmp_path, item, words):
+def test_plan_items_the_vehicle_cannot_take_are_reported_and_left_out(tmp_path, item, words):
     path = write(tmp_path, plan_doc(items=[simple(22, params=(0, 0, 0, None, 0, 0, 10)), item]))
-    with pytest.raises(SessionError, match=words):
-        Session([], mission_path=str(path))
+    started_without(path, words)
 
 
 def test_bad_fence_polygon_is_refused_with_the_file(tmp_path):
     doc = plan_doc()
     doc["geoFence"]["polygons"][0]["polygon"] = [at(0, 0), at(10, 0)]      # two vertices
-    with pytest.raises(SessionError, match="polygon at item 0: 2 vertices"):
-        Session([], mission_path=str(write(tmp_path, doc)))
+    started_without(write(tmp_path, doc), "polygon at item 0: 2 vertices")
 
 
 def test_mission_check_plan_reads_home_fence_and_rally(tmp_path):

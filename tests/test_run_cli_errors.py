@@ -74,7 +74,6 @@ def test_bad_options(args, words):
     ("--params", "missing/x.parm", "missing does not exist"),
     ("--log", "missing/logs", "missing does not exist"),
     ("--params", "empty.params", "no parameters in this file"),
-    ("--mission", "bad.waypoints", "bad.waypoints:2: expected 12 fields"),
 ])
 def test_bad_files_and_missing_directories_one_line_nothing_created(tmp_path, option, rel, words):
     (tmp_path / "empty.params").write_text("")

@@ -50,7 +50,7 @@ KINDS = ("params", "mission", "fence", "rally", "signing")
 PARAM = "PSC_XY_IMAX"
 LAT, LON = 473977420, 85455940          # the default home [1e-7 deg]
 WAIT_S = 3.0                            # wall guard for one answer (never a figure)
-BOUND_S = 1.1                           # the PARAM_SET durability bound docs/RUN.md states
+BOUND_S = 1.0                           # the PARAM_SET durability bound (param_file.DURABLE_WITHIN_S)
 SUFFIX = {"params": "", "mission": ".mission", "fence": ".fence", "rally": ".rally",
           "signing": ".signing"}
 TYPE = {"mission": 0, "fence": 1, "rally": 2}

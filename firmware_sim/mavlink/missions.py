@@ -7,7 +7,9 @@ holds the items; AUTO flies them).
   A duplicate of an item already taken is ignored; an item ahead of the one requested gets
   INVALID_SEQUENCE and the request stands.  The store changes only when the last item is in
   (a broken upload leaves the old mission).  The last item again after the final ACK (the
-  client missed it) is answered with the ACK again.
+  client missed it) is answered with the ACK again.  The final ACCEPTED (and a clear's)
+  goes only once the host has stored the change (MissionStore.save: on disk beside --params;
+  MAV_MISSION_ERROR when it cannot write it).
 - Refusals, each with a STATUSTEXT: NO_SPACE (count above the store's size), UNSUPPORTED
   (a command AUTO cannot fly, or an unknown mission_type), UNSUPPORTED_FRAME, INVALID_PARAM*
   (bad position, time, jump target), DENIED (another client's upload is in progress, or the
@@ -72,6 +74,17 @@ class Missions:
         self._ack(sender, result, mission_type)
         self._outbox.statustext(reason, SEVERITY_WARNING, now_us=self._now_us)
 
+    def _ack_stored(self, sender, mission_type: int) -> bool:
+        """ACCEPTED once the host has the change on disk (store.save); MAV_MISSION_ERROR with
+        a text when it could not store it (the vehicle keeps the new items in memory, as
+        ArduPilot's AP_Mission answers a failed write_cmd_to_storage with MAV_MISSION_ERROR)."""
+        reason = self.store.save(mission_type)
+        if reason is None:
+            self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+            return True
+        self._refuse(sender, M.MAV_MISSION_ERROR, mission_type, f"mission not stored: {reason}")
+        return False
+
     def _flying_auto(self) -> bool:
         c = self._commander
         return bool(c.armed) and c.mode == "AUTO"
@@ -113,7 +126,7 @@ class Missions:
                 self._refuse(sender, M.MAV_MISSION_DENIED, mission_type, "mission clear denied: flying AUTO")
                 return
             self.store.clear(mission_type)
-            self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+            self._ack_stored(sender, mission_type)
         elif kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
             self._send_item(msg.seq, sender, mission_type, as_int=kind == "MISSION_REQUEST_INT")
         elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
@@ -134,7 +147,7 @@ class Missions:
             return
         if msg.count == 0:
             self.store.clear(mission_type)
-            self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+            self._ack_stored(sender, mission_type)
             return
         self._done = None
         self._upload = _Upload(sender, mission_type, msg.count, self._now_us)
@@ -168,7 +181,8 @@ class Missions:
         self._upload = None
         self.store.replace(mission_type, up.items)
         self._done = (sender, mission_type, up.count)
-        self._ack(sender, M.MAV_MISSION_ACCEPTED, mission_type)
+        if not self._ack_stored(sender, mission_type):
+            return
         what = {MISSION: "mission", 1: "fence", 2: "rally"}[mission_type]
         text = self._voice.mission_received(what, up.count) or f"{what}: {up.count} items received"
         self._outbox.statustext(text, SEVERITY_INFO, now_us=self._now_us)

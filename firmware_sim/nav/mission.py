@@ -18,7 +18,7 @@ Files (QGC WPL 110, .plan) are the host's: mavquad/io/mission_file.py.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Callable, NamedTuple
 
 from pymavlink.dialects.v20 import all as mavlink
 
@@ -148,6 +148,10 @@ class MissionStore:
         self.state = M.MISSION_STATE_NO_MISSION
         self.reached: list[int] = []          # MISSION_ITEM_REACHED seqs not yet sent
         self.version = 0                      # bumped at every change of the mission
+        # the host's storage (mission, fence and rally files): saver(type) writes a type
+        # (MAV_MISSION_TYPE_ALL: every type) and returns why it could not, None once it is
+        # on disk; the protocol calls it before its MISSION_ACK (ACCEPTED means stored)
+        self.saver: Callable[[int], str | None] | None = None
 
     @property
     def mission(self) -> list[Item]:
@@ -161,6 +165,10 @@ class MissionStore:
             self.chosen = False
             self.state = M.MISSION_STATE_NOT_STARTED if self.flyable() else M.MISSION_STATE_NO_MISSION
             self.reached.clear()
+
+    def save(self, mission_type: int) -> str | None:
+        """Store a changed type with the host (no saver: nothing to do); why it failed."""
+        return self.saver(mission_type) if self.saver is not None else None
 
     def clear(self, mission_type: int) -> None:
         for t in (TYPES if mission_type == M.MAV_MISSION_TYPE_ALL else (mission_type,)):

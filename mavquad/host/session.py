@@ -136,6 +136,8 @@ class Session:
         except MissionFileError as e:
             raise SessionError(str(e)) from None
         self.autopilot.mission_loaded()
+        if params_path:
+            self.autopilot.mission.saver = self.plans.save_type   # MISSION_ACK after the write
 
     def _save_mission(self) -> None:
         try:

@@ -150,12 +150,21 @@ def save_params(store: ParamStore, path: str | os.PathLike, fmt: str | None = No
     atomic_write(path, render(store, fmt, sysid, stack, extra))
 
 
+# How soon an acknowledged PARAM_SET is on disk [wall s]: the save throttle plus the run
+# loop's housekeeping period (100 ms).  docs/RUN.md states it; tools/kill9.py measures it.
+DURABLE_WITHIN_S = 1.0
+HOUSEKEEPING_S = 0.1
+
+
 class ParamFile:
     """The --params file of one vehicle: load() once at start, then save `store` after
     changes, at most every `min_interval_s` (wall time), and once more at close: a full
-    parameter upload writes the file once, not per value."""
+    parameter upload writes the file once, not per value.  With the run loop calling
+    maybe_save() every HOUSEKEEPING_S, a changed value is on disk at most DURABLE_WITHIN_S
+    after the change (plus the write itself)."""
 
-    def __init__(self, store: ParamStore, path: str | os.PathLike, min_interval_s: float = 1.0,
+    def __init__(self, store: ParamStore, path: str | os.PathLike,
+                 min_interval_s: float = DURABLE_WITHIN_S - HOUSEKEEPING_S,
                  sysid: int = 1, stack: str | None = None):
         self.store = store
         self.path = Path(path)

@@ -76,3 +76,17 @@ def home_first_rows():
         rows.append((2 + i, 0, 3, 16, 0, 1.5, 0, 0, la * 1e-7, lo * 1e-7, 8, 1))   # radius 1.5 m
     rows.append((5, 0, 3, 20, 0, 0, 0, 0, 0, 0, 0, 1))
     return rows, pts
+
+
+def started_without(path, words):
+    """A Session given `path` with --mission starts without it, says why with `words`, and
+    keeps the file as FILE.bad."""
+    from mavquad.host.session import Session
+    s = Session([], mission_path=str(path))
+    try:
+        assert s.commander.mission.mission == [], s.warnings
+        assert any(words in w and w.startswith("--mission not loaded") for w in s.warnings), s.warnings
+        assert any(w == f"{path}: kept as {path.name}.bad" for w in s.warnings), s.warnings
+        assert path.with_name(path.name + ".bad").read_bytes() == path.read_bytes()
+    finally:
+        s.close()
