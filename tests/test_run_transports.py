@@ -113,9 +113,9 @@ def test_channel_signing():
     key = bytes(range(32))
     vehicle = Channel(1, stream=False)
     vehicle.set_signing(key)
-    # unsigned input is refused once a key is set
+    # unsigned input is refused once a key is set, counted once by signing (not a bad packet)
     msgs, errors = vehicle.decode(_packet())
-    assert msgs == [] and errors == 1
+    assert msgs == [] and errors == 0 and vehicle.guard.refused == {"unsigned": 1}
     # signed input with the key passes; the vehicle's output is signed and verifies
     gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     gcs.signing.secret_key = key

@@ -95,6 +95,11 @@ def _console_to_stderr(quiet: bool) -> None:
 @click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
               help="mission to load at start: QGC WPL 110 text, or a QGC .plan file (its mission, "
                    "geofence and rally points, as if uploaded)")
+@click.option("--signing-key", "signing_path", type=click.Path(dir_okay=False), default=None,
+              metavar="FILE",
+              help="MAVLink 2 signing state: a 'key HEX' line (64 hex digits) to start signed, and the "
+                   "timestamp the vehicle saves; SETUP_SIGNING writes it [default: the --params "
+                   "FILE.signing, else kept in memory only] (docs/SIGNING.md)")
 @click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
@@ -102,7 +107,8 @@ def _console_to_stderr(quiet: bool) -> None:
               help="print only the start-up banner and errors, not the vehicle's events")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, signing_path, seed, log_dir,
+        quiet, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -133,7 +139,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                               params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path)
+                              mission_path=mission_path, signing_path=signing_path)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():

@@ -14,7 +14,7 @@ through, so the vehicle never sprints to catch up with a stall.
 
 Peers handed to the endpoint are `(link_index, key)`; a message the endpoint returns with a
 peer goes to that peer only, with None to every peer of every link. SETUP_SIGNING is handled
-here, at link level: the key applies to the link it arrived on.
+here, at link level: the key is the vehicle's, for every link (transports/signing.py).
 """
 from __future__ import annotations
 
@@ -33,7 +33,6 @@ POLL_PERIOD_US = 4000     # the endpoint's poll() between receptions: 250 Hz of 
 MIN_WAIT_NS = 30_000      # a tick due sooner than this runs now: a select() sleep costs more
                           # than it saves (at 40x a tick is 25 us); measured +25 % held speed
 MSG_ID_SETUP_SIGNING = 256
-MSG_ID_RADIO_STATUS = 109
 _LATENESS_BIN_US = 10
 _LATENESS_BINS = 20_000   # 10 us bins up to 200 ms
 
@@ -70,6 +69,7 @@ class RunStats:
     msgs_out: int = 0                    # packets written (one per peer)
     comm_errors: int = 0
     handler_errors: int = 0              # exceptions raised by the endpoint (kept going)
+    signing_refused: int = 0             # packets refused by signing (each counted once)
     wall_s: float = 0.0
     vehicle_s: float = 0.0
     late_max_us: float = 0.0
@@ -99,6 +99,7 @@ class RunStats:
             "late_max_us": round(self.late_max_us, 1),
             "slips": self.slips, "msgs_in": self.msgs_in, "msgs_out": self.msgs_out,
             "comm_errors": self.comm_errors, "handler_errors": self.handler_errors,
+            "signing_refused": self.signing_refused,
         }
 
 
@@ -173,24 +174,19 @@ class RunLoop:
                     self._call("peer_gone", self.endpoint.peer_gone, (link.link_id, key))
 
     def _setup_signing(self, link: Link, msg) -> None:
-        """SETUP_SIGNING: the key for this link (all zero switches signing off)."""
-        if msg.target_system not in (0, link.sysid):
-            return
-        key = bytes(msg.secret_key)
-        if len(key) != 32:
+        """SETUP_SIGNING: the vehicle's key, for every link (all zero switches signing off).
+        Taken only from a link signed with the current key, or while signing is off
+        (transports/signing.py SigningGuard.setup; docs/SIGNING.md)."""
+        if len(bytes(bytearray(msg.secret_key))) != 32:
             self.stats.comm_errors += 1
             return
-        if not any(key):
-            link.set_signing(None)
-            self._log(f"signing off on {link.describe()}")
+        try:
+            line = link.signing.setup(msg, link.sysid)
+        except OSError as e:              # the key could not be saved: it is not taken
+            self._report("signing save", e, msg)
             return
-        # RADIO_STATUS comes unsigned from SiK radios; ArduPilot lets it through too.
-        link.set_signing(key, allow_unsigned=lambda msgid: msgid == MSG_ID_RADIO_STATUS)
-        for peer_key in link.peers():
-            ch = link.channel(peer_key)
-            if ch is not None:
-                ch.advance_signing_timestamp(msg.initial_timestamp)
-        self._log(f"signing on for {link.describe()}")
+        if line:
+            self._log(f"{line} (from {link.describe()})")
 
     # --- outbound -----------------------------------------------------------------------
     def _send(self, out) -> None:
@@ -334,6 +330,8 @@ class RunLoop:
         stats.late_sum_us += late_sum_ns / 1000.0
         stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
         stats.msgs_out = sum(link.packets_out for link in links)
+        stats.signing_refused = sum({id(link.signing): link.signing.refused_total
+                                     for link in links}.values())     # one guard, counted once
         stats.wall_s = (mono() - wall0_ns) * 1e-9
         stats.vehicle_s = (vehicle.t_us - t_start_us) * 1e-6
         return stats

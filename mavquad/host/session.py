@@ -7,6 +7,7 @@ the links.
 """
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
@@ -25,10 +26,13 @@ from mavquad.host.console import Console
 from mavquad.host.plan_store import PlanStore
 from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
 from mavquad.io.param_file import ParamFile, ParamFileError, load_params
+from mavquad.io.atomic import check_parent
+from mavquad.io.signing_file import SigningFileError, SigningState, load_signing_file, write_signing_file
 from mavquad.sim.plant import Plant, PlantConfig, hover_state
 from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
 from mavquad.io.tlog import TlogWriter, log_directory, tlog_path
+from mavquad.transports.signing import ALLOW_UNSIGNED, TICKS_PER_S, SigningGuard
 from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
 
 
@@ -36,6 +40,9 @@ from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 # the QGC .params header's "# Stack:" line, as QGroundControl names the firmware
 STACK_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4 Pro"}
+# the signing timestamp is saved when it is this far past the saved one (the MAVLink guide
+# asks at least once a minute; ArduPilot's save_signing_timestamp saves every 30 s), and at exit
+SIGNING_SAVE_EVERY = 30 * TICKS_PER_S
 
 
 class SessionError(RuntimeError):
@@ -55,10 +62,13 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
 class Session:
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop):
+                 log_dir=None, log=None, mission_path=None, signing_path=None,
+                 loop_cls: type[RunLoop] = RunLoop):
         """home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where
-        QGC planned the take-off), else DEFAULT_HOME.  loop_cls: the loop that serves the
-        links (host/lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
+        QGC planned the take-off), else DEFAULT_HOME.  signing_path: the signing state file
+        (io/signing_file.py); None: FILE.signing beside params_path, else in memory only.
+        loop_cls: the loop that serves the links (host/lockstep.py's LockstepLoop for an
+        in-process client on vehicle time)."""
         self.links = links
         self.warnings: list[str] = []
         if home is None:
@@ -79,6 +89,7 @@ class Session:
                 self.warnings += self.param_file.load()
             except (ParamFileError, OSError) as e:
                 raise SessionError(str(e)) from None
+        self._init_signing(links, profile, signing_path or (f"{params_path}.signing" if params_path else None))
         self.tlog = None
         folder = None
         if log_dir:
@@ -127,6 +138,48 @@ class Session:
     def endpoint(self) -> MavlinkEndpoint:
         return self.autopilot.endpoint
 
+    def _init_signing(self, links, profile: str, path: str | None) -> None:
+        """One SigningGuard for every link (transports/signing.py), restored from its file."""
+        self.signing = SigningGuard(ALLOW_UNSIGNED.get(profile, ALLOW_UNSIGNED["ardupilot"]),
+                                    log=lambda text: self.loop._log(text))
+        for link in links:
+            link.use_signing(self.signing)
+        self.signing_path = path
+        self._signing_saved = 0
+        if path is None:
+            return
+        reason = check_parent(path)
+        if reason:
+            raise SessionError(reason)
+        try:
+            state, notes = load_signing_file(path)
+        except SigningFileError as e:
+            raise SessionError(f"{e} (the vehicle does not start unsigned from a damaged key file)") from None
+        self.warnings += notes
+        if state is not None:
+            self.signing.restore(state.key, state.timestamp)
+            self._signing_saved = self.signing.timestamp
+            self.warnings.append(f"signing {'on' if state.key else 'off'}: {path}")
+        self.signing.on_change = self._save_signing
+
+    def _save_signing(self) -> None:
+        """Write the key and the timestamp now (OSError propagates)."""
+        if self.signing_path is None:
+            return
+        g = self.signing
+        g.refresh()
+        write_signing_file(self.signing_path, SigningState(g.key, g.timestamp))
+        self._signing_saved = g.timestamp
+
+    def _signing_housekeeping(self) -> None:
+        g = self.signing
+        g.refresh()
+        if g.key is not None and g.timestamp - self._signing_saved >= SIGNING_SAVE_EVERY:
+            try:
+                self._save_signing()
+            except OSError as e:
+                self.loop._report("signing save", e, None)
+
     def _init_mission(self, params_path, mission_path) -> None:
         """The mission, fence and rally kept beside --params, then --mission FILE over them
         (plan_store.py)."""
@@ -172,6 +225,7 @@ class Session:
 
     def _housekeeping(self) -> None:
         self.console.tick(self.vehicle.t_us)
+        self._signing_housekeeping()
         self._save_mission()
         if self.param_file is not None:
             try:
@@ -202,6 +256,8 @@ class Session:
             self._save_mission()
             if self.param_file is not None:
                 self.param_file.close()
+            if self.signing.key is not None or (self.signing_path and os.path.exists(self.signing_path)):
+                self._save_signing()           # the last timestamp, at exit (the guide)
         finally:
             try:
                 if self.tlog is not None:

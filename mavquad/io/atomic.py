@@ -1,4 +1,5 @@
-"""Atomic replacement of the files the vehicle writes (parameters, mission, fence, rally).
+"""Atomic replacement of the files the vehicle writes (parameters, mission, fence, rally,
+signing state).
 
 A reader, or the vehicle started again after a crash, a kill -9 or a power cut, finds
 either the old file or the new one, never a torn mix: the new bytes go to a temporary file
@@ -38,24 +39,28 @@ def _fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
-def atomic_write(path: str | os.PathLike, data: str | bytes, encoding: str = "utf-8") -> None:
+def atomic_write(path: str | os.PathLike, data: str | bytes, encoding: str = "utf-8",
+                 mode: int | None = None) -> None:
     """Replace `path` by `data` atomically.  The parent directory must exist (it is never
     created: a typo in a path should be an error, not a new directory tree).  On any
-    failure the old file is untouched and the temporary file removed; the error is raised."""
+    failure the old file is untouched and the temporary file removed; the error is raised.
+    mode: the file's permissions, whatever the old file had (a secret: 0o600)."""
     p = Path(path)
     raw = data.encode(encoding) if isinstance(data, str) else bytes(data)
     directory = p.parent if str(p.parent) else Path(".")
     # O_EXCL on a random name (not mkstemp, whose 0600 would make every saved file private):
     # a new file gets the umask's mode as open() would give it, a replaced one keeps its mode
     tmp = directory / f"{_prefix(p)}{secrets.token_hex(4)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0), 0o666)
+    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0),
+                 0o666 if mode is None else mode)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(raw)
             f.flush()
             os.fsync(f.fileno())
-        with contextlib.suppress(OSError):
-            shutil.copymode(p, tmp)
+        if mode is None:
+            with contextlib.suppress(OSError):
+                shutil.copymode(p, tmp)
         os.replace(tmp, p)
     except BaseException:
         with contextlib.suppress(OSError):

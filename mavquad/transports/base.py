@@ -2,14 +2,16 @@
 
 A link owns its sockets or port and knows who its peers are; it hands the runtime decoded
 messages tagged with a peer key and packs what the runtime sends, once per peer (each
-peer has its own MAVLink sequence and signing state). Nothing here blocks: sockets are
-non-blocking and the runtime selects on `fds()`.
+peer has its own MAVLink sequence; the signing state is the vehicle's, signing.py, shared
+by every link through `use_signing`). Nothing here blocks: sockets are non-blocking and the
+runtime selects on `fds()`.
 """
 from __future__ import annotations
 
-from typing import Callable, Hashable, Iterable, NamedTuple
+from typing import Hashable, Iterable, NamedTuple
 
 from mavquad.transports.channel import Channel
+from mavquad.transports.signing import SigningGuard
 from mavquad.transports.url import LinkSpec
 
 
@@ -34,8 +36,8 @@ class Link:
         self.sysid = sysid
         self.link_id = link_id
         self._channels: dict[Hashable, Channel] = {}
-        self._signing_key: bytes | None = None
-        self._allow_unsigned: Callable[[int], bool] | None = None
+        self.signing = SigningGuard()       # the vehicle's, once the host calls use_signing
+        self._signing_state = self.signing.attach(link_id)
         self.gone: list[Hashable] = []      # peers that left since the runtime last looked
         self.bytes_out = 0
         self.packets_out = 0
@@ -69,10 +71,8 @@ class Link:
 
     # --- peers and channels -------------------------------------------------------------
     def _new_channel(self) -> Channel:
-        ch = Channel(self.sysid, stream=self.stream, link_id=self.link_id)
-        if self._signing_key is not None:
-            ch.set_signing(self._signing_key, self._allow_unsigned)
-        return ch
+        return Channel(self.sysid, stream=self.stream, link_id=self.link_id,
+                       guard=self.signing, signing=self._signing_state)
 
     def _add_peer(self, key: Hashable, channel: Channel | None = None) -> Channel:
         ch = self._channels.get(key)
@@ -91,17 +91,21 @@ class Link:
     def channel(self, key: Hashable) -> Channel | None:
         return self._channels.get(key)
 
-    def set_signing(self, key: bytes | None,
-                    allow_unsigned: Callable[[int], bool] | None = None) -> None:
-        """One key for the whole link: every peer signs with it (None switches it off)."""
-        self._signing_key = None if key is None else bytes(key)
-        self._allow_unsigned = allow_unsigned
+    def use_signing(self, guard: SigningGuard) -> None:
+        """Share the vehicle's signing state (key, replay table): every link of a vehicle
+        gets the same guard before it serves."""
+        self.signing = guard
+        self._signing_state = guard.attach(self.link_id)
         for ch in self._channels.values():
-            ch.set_signing(self._signing_key, allow_unsigned)
+            ch.use_signing(guard, self._signing_state)
+
+    def set_signing(self, key: bytes | None) -> None:
+        """The vehicle's key (None switches signing off): every link sharing the guard."""
+        self.signing.set_key(key)
 
     @property
     def signing_key(self) -> bytes | None:
-        return self._signing_key
+        return self.signing.key
 
     # --- sending ------------------------------------------------------------------------
     def send(self, msg, key: Hashable | None = None) -> bytes | None:

@@ -1,28 +1,34 @@
-"""One MAVLink conversation with one peer: its own sequence numbers, its own parser and,
-once a key is set, its own signing state (pymavlink does the wire format, CRCs and
-signatures; nothing here packs a byte by hand).
+"""One MAVLink conversation with one peer: its own sequence numbers and its own parser;
+signing is the vehicle's (signing.py: one key and one replay table for every link and
+peer), so a channel only points at its link's pymavlink signing state (pymavlink does the
+wire format, CRCs and signatures; nothing here packs a byte by hand).
 
 Datagram links decode each datagram on its own (a truncated packet never swallows the
 start of the next datagram); stream links (TCP, serial) keep the parser's buffer between
-reads. Bad data is counted, never raised.
+reads. Bad data is counted, never raised; a packet refused by signing is counted by the
+SigningGuard (once, by reason), not as a bad packet.
 """
 from __future__ import annotations
 
-import time
-from typing import Callable
-
 from pymavlink.dialects.v20 import all as mavlink
 
+from mavquad.transports.signing import SigningGuard, signing_timestamp_now  # noqa: F401 (re-export)
+
 MAV_COMP_ID_AUTOPILOT1 = 1
-# MAVLink 2 signing timestamps count 10 us since 2015-01-01 00:00:00 UTC.
-_SIGNING_EPOCH_S = 1420070400
 # A stream parser holding this many unparsed bytes is resynchronised (drops the junk).
 _MAX_STREAM_BACKLOG = 4096
+_SIGNING_REFUSED = "Invalid signature"     # pymavlink's MAVError text for a refused packet
 
 
-def signing_timestamp_now() -> int:
-    """The current MAVLink 2 signing timestamp [10 us since 2015-01-01]."""
-    return int((time.time() - _SIGNING_EPOCH_S) * 100_000)
+class _GuardedMAVLink(mavlink.MAVLink):
+    """pymavlink's MAVLink with the signature check of the vehicle's SigningGuard: the
+    signature before any timestamp is recorded, one replay table for all peers (pymavlink's
+    own check records the stream's timestamp first, and keeps a table per object)."""
+
+    guard: SigningGuard
+
+    def check_signature(self, msgbuf, srcSystem, srcComponent):
+        return self.guard.check(self.signing, msgbuf, srcSystem, srcComponent)
 
 
 class Channel:
@@ -34,51 +40,38 @@ class Channel:
     """
 
     def __init__(self, sysid: int, *, stream: bool, compid: int = MAV_COMP_ID_AUTOPILOT1,
-                 link_id: int = 0):
+                 link_id: int = 0, guard: SigningGuard | None = None,
+                 signing: mavlink.MAVLinkSigning | None = None):
+        """guard, signing: the vehicle's SigningGuard and the link's signing state from
+        guard.attach(link_id) (a channel on its own gets a guard of its own)."""
         self.sysid = sysid
         self.compid = compid
         self.stream = stream
         self._link_id = link_id
-        self._mav = self._new_mav()
+        self._mav = mav = _GuardedMAVLink(None, srcSystem=sysid, srcComponent=compid)
+        mav.robust_parsing = True
+        if guard is None:
+            guard = SigningGuard()
+            signing = guard.attach(link_id)
+        self.use_signing(guard, signing)
         self.packets_in = 0
         self.errors_in = 0
         self.packets_out = 0
 
-    def _new_mav(self) -> mavlink.MAVLink:
-        mav = mavlink.MAVLink(None, srcSystem=self.sysid, srcComponent=self.compid)
-        mav.robust_parsing = True
-        return mav
-
     # --- signing ------------------------------------------------------------------------
+    def use_signing(self, guard: SigningGuard, signing: mavlink.MAVLinkSigning) -> None:
+        self.guard = guard
+        self._mav.guard = guard
+        self._mav.signing = signing
+
     @property
     def signing_key(self) -> bytes | None:
-        return self._mav.signing.secret_key
+        return self.guard.key
 
-    def set_signing(self, key: bytes | None,
-                    allow_unsigned: Callable[[int], bool] | None = None) -> None:
-        """Sign everything sent and require signed input (None: switch signing off).
-
-        `allow_unsigned(msgid)` may let some unsigned messages through (pymavlink's
-        allow_unsigned_callback); by default none is."""
-        s = self._mav.signing
-        if key is None:
-            s.secret_key = None
-            s.sign_outgoing = False
-            s.allow_unsigned_callback = None
-            return
-        if len(key) != 32:
-            raise ValueError("a MAVLink 2 signing key is 32 bytes")
-        s.secret_key = bytes(key)
-        s.sign_outgoing = True
-        s.link_id = self._link_id
-        s.timestamp = max(s.timestamp, signing_timestamp_now())
-        s.allow_unsigned_callback = (
-            (lambda _mav, msgid: allow_unsigned(msgid)) if allow_unsigned else None)
-
-    def advance_signing_timestamp(self, timestamp: int) -> None:
-        """Never sign with a timestamp below `timestamp` (SETUP_SIGNING's initial one)."""
-        s = self._mav.signing
-        s.timestamp = max(s.timestamp, int(timestamp))
+    def set_signing(self, key: bytes | None) -> None:
+        """Sign everything sent and require signed input (None: switch signing off): the
+        guard's key, so every channel sharing the guard."""
+        self.guard.set_key(key)
 
     # --- decoding -----------------------------------------------------------------------
     def decode(self, data: bytes) -> tuple[list, int]:
@@ -96,7 +89,10 @@ class Channel:
             self._reset_parser()
         for m in msgs:
             mtype = m.get_type()
-            if mtype == "BAD_DATA" or mtype.startswith("UNKNOWN_"):
+            if mtype == "BAD_DATA":
+                if m.reason != _SIGNING_REFUSED:     # a refusal is the guard's count
+                    errors += 1
+            elif mtype.startswith("UNKNOWN_"):
                 errors += 1
             else:
                 out.append(m)

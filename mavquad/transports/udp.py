@@ -126,7 +126,8 @@ class _UdpLink(Link):
 
 
 class UdpOutLink(_UdpLink):
-    """Send to one station (HOST:PORT) from an ephemeral port; it answers from there.
+    """Send to one station (HOST:PORT) from an ephemeral port; it answers from there, and
+    only datagrams from HOST:PORT are read (a broadcast HOST: from any sender).
 
     Binds to loopback when the station is on loopback, so nothing listens beyond it."""
 
@@ -142,13 +143,20 @@ class UdpOutLink(_UdpLink):
             self.sock.close()
             raise _bind_error(spec.url or str(spec), e) from None
         self._add_peer(self.dest)
+        # a broadcast station answers from its own address, unknown here: any sender is taken
+        self._any_sender = self.sock.getsockopt(socket.SOL_SOCKET, socket.SO_BROADCAST) != 0
+        self.foreign_datagrams = 0          # datagrams from another address, dropped
 
     def describe(self) -> str:
         return f"udpout:{self.dest[0]}:{self.dest[1]}"
 
     def _datagram(self, addr, data: bytes, now: float) -> Received:
-        # Whoever answers, replies go to the configured station (pymavlink's udpout does
-        # the same); its parser is the station's channel.
+        # Only the station's datagrams: any other local socket could otherwise speak as the
+        # station, and (signing) a wrong-key packet from it would land in the station's
+        # channel.  Replies go to the configured station.
+        if addr != self.dest and not self._any_sender:
+            self.foreign_datagrams += 1
+            return Received(self.dest, [], 0)
         ch = self._channels[self.dest]
         msgs, errors = ch.decode(data)
         return Received(self.dest, msgs, errors)
