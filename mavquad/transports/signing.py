@@ -25,7 +25,8 @@ the stream: `_GuardedMAVLink` in channel.py routes every check here instead):
    60 s behind the vehicle's timestamp (the guide, pymavlink); after a restart nothing at or
    below the restored floor (the saved timestamp + 60 s) is taken, so a packet accepted
    before a kill -9 cannot be replayed after it (timestamps are saved every 30 s, session.py);
-3. accepted: the stream's timestamp and the vehicle's move up to the packet's.
+3. accepted: the stream's timestamp, the vehicle's and every link's move up to the packet's
+   (a client moves its own up to what it receives, so it stays ahead of the table).
 
 Unsigned packets (and wrongly signed ones) are taken only for the profile's explicit list:
 ArduPilot's accept_unsigned_callback accept_list (RADIO_STATUS, RADIO; its "channel 0 is
@@ -178,8 +179,9 @@ class SigningGuard:
         self.streams[stream] = ts
         if ts > self.timestamp:
             self.timestamp = ts
-        if ts > s.timestamp:
-            s.timestamp = ts
+            for other in self._links:     # every link answers above it (a client syncs to it)
+                if other.timestamp < ts:
+                    other.timestamp = ts
         return True
 
     def _unsigned(self, _mav, msgid: int) -> bool:
