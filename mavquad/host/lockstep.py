@@ -71,4 +71,5 @@ class LockstepLoop(RunLoop):
         s = self.stats
         s.vehicle_s = (self.vehicle.t_us - self._t_start_us) * 1e-6
         s.msgs_out = sum(link.packets_out for link in self.links)
+        self._count_signing()
         return s.summary()

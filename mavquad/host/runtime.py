@@ -330,11 +330,15 @@ class RunLoop:
         stats.late_sum_us += late_sum_ns / 1000.0
         stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
         stats.msgs_out = sum(link.packets_out for link in links)
-        stats.signing_refused = sum({id(link.signing): link.signing.refused_total
-                                     for link in links}.values())     # one guard, counted once
+        self._count_signing()
         stats.wall_s = (mono() - wall0_ns) * 1e-9
         stats.vehicle_s = (vehicle.t_us - t_start_us) * 1e-6
         return stats
+
+    def _count_signing(self) -> None:
+        """RunStats.signing_refused from the links' guard (one per vehicle: counted once)."""
+        self.stats.signing_refused = sum({id(link.signing): link.signing.refused_total
+                                          for link in self.links}.values())
 
     def _flush(self) -> None:
         for link in self.links:

@@ -141,7 +141,7 @@ class SigningGuard:
         """The state saved before a restart: the key, and a floor one minute past the saved
         timestamp (saved at least every 30 s, so past anything accepted before the stop)."""
         self.floor = max(self.floor, int(saved_timestamp) + RESTART_MARGIN) if key is not None else 0
-        self.set_key(key, self.floor)
+        self.set_key(key, self.floor + 1)      # what the vehicle signs is above it: a peer syncs up
 
     def refresh(self) -> None:
         """Follow the clock (called about every 100 ms); the links never sign below it."""
