@@ -184,6 +184,34 @@ def test_udpout_sends_first_and_hears_the_station():
 
 
 @pytest.mark.blackbox
+def test_udpout_reads_only_its_station():
+    """Another local socket cannot speak as the station (issue 13: one wrong-key packet
+    from any socket claiming the station's ids locked the station out)."""
+    station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    station.bind(("127.0.0.1", 0))
+    other = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    other.bind(("127.0.0.1", 0))
+    station.settimeout(1.0)
+    link = open_link(f"udpout:127.0.0.1:{station.getsockname()[1]}")
+    try:
+        link.send(_heartbeat())
+        _, addr = station.recvfrom(1024)
+        other.sendto(_packet(), addr)
+        station.sendto(_packet(), addr)
+        got = []
+        deadline = time.monotonic() + 2
+        while len(got) < 1 and time.monotonic() < deadline:
+            got += [m for rec in _recv_all(link) for m in rec.msgs]
+        time.sleep(0.05)
+        got += [m for rec in _recv_all(link) for m in rec.msgs]
+        assert len(got) == 1 and link.foreign_datagrams == 1
+    finally:
+        link.close()
+        station.close()
+        other.close()
+
+
+@pytest.mark.blackbox
 def test_udpin_peers_only_from_valid_messages_and_fanout():
     link = open_link("udpin:127.0.0.1:0")
     port = int(link.describe().rsplit(":", 1)[1])
