@@ -16,8 +16,9 @@ from mavquad.host.session import Session, SessionError
 from mavquad.io.signing_file import SigningState, read_signing_file, write_signing_file
 from mavquad.transports.channel import Channel
 from mavquad.transports.memory import MemoryLink
-from mavquad.transports.signing import (ALLOW_UNSIGNED, BAD_SIGNATURE, BEFORE_RESTART, LOG_EVERY_S, REPLAY,
-                                        STALE_STREAM, UNSIGNED, SigningGuard, signing_timestamp_now)
+from mavquad.transports.signing import (ALLOW_UNSIGNED, BAD_SIGNATURE, BEFORE_RESTART, LOG_EVERY_S,
+                                        REPLAY, RESTART_MARGIN, STALE_STREAM, UNSIGNED, SigningGuard,
+                                        signing_timestamp_now)
 
 M = mavlink
 KEY = bytes(range(32))
@@ -144,10 +145,8 @@ def _setup(key, g=None, ts=1):
 
 
 def _handle_setup(v, ch, data):
-    for m in ch.decode(data)[0]:
-        line = v.guard.setup(m, 1)
-        if line:
-            v.lines.append(line)
+    """The parser applies a SETUP_SIGNING as it decodes it (channel.py), logging changes."""
+    return ch.decode(data)[0]
 
 
 def test_setup_signing_only_signed_once_a_key_is_set():
@@ -159,6 +158,16 @@ def test_setup_signing_only_signed_once_a_key_is_set():
     assert v.guard.key == KEY
     _handle_setup(v, ch, _setup(OTHER, gcs()))           # signed with the key: taken
     assert v.guard.key == OTHER and v.lines[-1].startswith("signing on")
+
+
+def test_a_key_change_applies_to_the_next_packet_of_the_same_read():
+    v = Vehicle()
+    ch = v.peer(stream=True)                             # one TCP read with both packets
+    g = gcs()
+    data = _setup(OTHER, g)
+    g.signing.secret_key = OTHER
+    msgs, _ = ch.decode(data + arm(g))
+    assert [m.get_type() for m in msgs] == ["SETUP_SIGNING", "COMMAND_LONG"] and v.guard.key == OTHER
 
 
 def test_a_zero_key_flood_logs_no_line_per_packet():
@@ -203,7 +212,7 @@ def test_key_and_timestamp_survive_a_restart(tmp_path):
     assert saved >= signing_timestamp_now() - 100_000
     s, link = _session(tmp_path)
     try:
-        assert s.signing.key == KEY and s.signing.floor == saved + 60 * 100_000
+        assert s.signing.key == KEY and s.signing.floor == saved + RESTART_MARGIN
         ch = link.channel("client")
         assert ch.decode(arm(gcs(key=None)))[0] == []       # unsigned ARM: refused (before: armed)
         assert ch.decode(captured)[0] == []                 # the pre-restart replay: refused

@@ -80,9 +80,14 @@ class Tally:
 
 
 # --- the client ------------------------------------------------------------------------
-def _connect(port: int):
+def _connect(port: int, key: bytes | None = None):
+    """A client of the udpin link; with `key` it signs (a signed vehicle takes no unsigned
+    peer), retrying while a restarted vehicle's floor refuses its clock's timestamps."""
     c = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255,
                                    source_component=190, dialect="all")
+    if key is not None:
+        c.mav.signing.secret_key, c.mav.signing.sign_outgoing = key, True
+        c.mav.signing.timestamp = _now_ts()
     deadline = time.monotonic() + 15.0
     while time.monotonic() < deadline:
         c.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
@@ -139,7 +144,17 @@ class Writer:
         self.acked: list[tuple[int, float]] = []
         self.signed_with = signed_with          # the key the vehicle has (signing kind)
         if kind == "signing" and signed_with is not None:
-            c.setup_signing(key_of(signed_with), sign_outgoing=True)
+            self._use(key_of(signed_with))
+            # after a restart the vehicle signs above its floor (saved + 60 s): a client
+            # takes its timestamp from the vehicle's signed HEARTBEAT before it is heard
+            _recv(c, "HEARTBEAT", lambda m: m.get_signed(), timeout=5.0)
+
+    def _use(self, key: bytes) -> None:
+        """Sign with `key` from now on, keeping the timestamp (mavutil's setup_signing would
+        set it back to the clock, below what the vehicle has accepted)."""
+        s = self.c.mav.signing
+        s.secret_key, s.sign_outgoing = key, True
+        s.timestamp = max(s.timestamp, _now_ts())
 
     def step(self) -> None:
         self.k += 1
@@ -150,8 +165,8 @@ class Writer:
             m = _recv(c, "PARAM_VALUE", lambda m: m.param_id == PARAM and m.param_value == 1000 + k)
             ok = m is not None
         elif self.kind == "signing":
-            c.mav.setup_signing_send(c.target_system, 1, list(key_of(k)), _now_ts())
-            c.setup_signing(key_of(k), sign_outgoing=True)    # the answer must verify with key k
+            c.mav.setup_signing_send(c.target_system, 1, list(key_of(k)), max(_now_ts(), c.mav.signing.timestamp))
+            self._use(key_of(k))                     # the answer must verify with key k
             c.mav.param_request_read_send(c.target_system, 1, PARAM.encode(), -1)
             ok = _recv(c, "PARAM_VALUE", lambda m: m.get_signed()) is not None
             if ok:
@@ -214,7 +229,7 @@ def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print) ->
             rp.stop(signal.SIGKILL)
             continue
         tally.temps += len(stale_temporaries(target))
-        c = _connect(rp.port(0))
+        c = _connect(rp.port(0), key_of(signed_with) if signed_with is not None else None)
         if c is None:
             tally.starts_failed += 1
             rp.stop(signal.SIGKILL)

@@ -174,19 +174,10 @@ class RunLoop:
                     self._call("peer_gone", self.endpoint.peer_gone, (link.link_id, key))
 
     def _setup_signing(self, link: Link, msg) -> None:
-        """SETUP_SIGNING: the vehicle's key, for every link (all zero switches signing off).
-        Taken only from a link signed with the current key, or while signing is off
-        (transports/signing.py SigningGuard.setup; docs/SIGNING.md)."""
-        if len(bytes(bytearray(msg.secret_key))) != 32:
-            self.stats.comm_errors += 1
-            return
-        try:
-            line = link.signing.setup(msg, link.sysid)
-        except OSError as e:              # the key could not be saved: it is not taken
-            self._report("signing save", e, msg)
-            return
-        if line:
-            self._log(f"{line} (from {link.describe()})")
+        """SETUP_SIGNING never reaches the endpoint: the link's parser applied it already,
+        before the next packet, for every link (transports/channel.py, signing.py
+        SigningGuard.setup: taken only from a link signed with the current key, or while
+        signing is off; docs/SIGNING.md)."""
 
     # --- outbound -----------------------------------------------------------------------
     def _send(self, out) -> None:

@@ -40,9 +40,10 @@ from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 # the QGC .params header's "# Stack:" line, as QGroundControl names the firmware
 STACK_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4 Pro"}
-# the signing timestamp is saved when it is this far past the saved one (the MAVLink guide
-# asks at least once a minute; ArduPilot's save_signing_timestamp saves every 30 s), and at exit
-SIGNING_SAVE_EVERY = 30 * TICKS_PER_S
+# the signing timestamp is saved when it is this far past the saved one, and at exit (the
+# MAVLink guide asks at least once a minute; ArduPilot's save_signing_timestamp saves every
+# 30 s to flash; a small file once a second keeps signing.RESTART_MARGIN short)
+SIGNING_SAVE_EVERY = 1 * TICKS_PER_S
 
 
 class SessionError(RuntimeError):

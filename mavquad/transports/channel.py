@@ -18,6 +18,7 @@ MAV_COMP_ID_AUTOPILOT1 = 1
 # A stream parser holding this many unparsed bytes is resynchronised (drops the junk).
 _MAX_STREAM_BACKLOG = 4096
 _SIGNING_REFUSED = "Invalid signature"     # pymavlink's MAVError text for a refused packet
+_MSG_ID_SETUP_SIGNING = 256
 
 
 class _GuardedMAVLink(mavlink.MAVLink):
@@ -29,6 +30,15 @@ class _GuardedMAVLink(mavlink.MAVLink):
 
     def check_signature(self, msgbuf, srcSystem, srcComponent):
         return self.guard.check(self.signing, msgbuf, srcSystem, srcComponent)
+
+    def decode(self, msgbuf):
+        # SETUP_SIGNING takes effect here, before the parser reads the next packet: a
+        # station's key change and its first packets signed with the new key often come in
+        # one TCP read or back to back in one socket drain
+        m = super().decode(msgbuf)
+        if m.get_msgId() == _MSG_ID_SETUP_SIGNING:
+            self.guard.take_setup(m, self.srcSystem)
+        return m
 
 
 class Channel:
@@ -57,6 +67,7 @@ class Channel:
         self.packets_in = 0
         self.errors_in = 0
         self.packets_out = 0
+        self.last_authentic = False
 
     # --- signing ------------------------------------------------------------------------
     def use_signing(self, guard: SigningGuard, signing: mavlink.MAVLinkSigning) -> None:
@@ -79,6 +90,7 @@ class Channel:
         mav = self._mav
         if not self.stream:
             self._reset_parser()
+        authentic = self.guard.authentic
         errors = 0
         out = []
         try:
@@ -105,6 +117,10 @@ class Channel:
             self._reset_parser()
         self.packets_in += len(out)
         self.errors_in += errors
+        # signed with the key, even if refused for its timestamp: a udpin sender so signed
+        # becomes a peer, so that a station whose timestamp fell behind (a restarted
+        # vehicle's floor) hears the vehicle's signed output and moves its own up
+        self.last_authentic = self.guard.authentic != authentic
         return out, errors
 
     def _reset_parser(self) -> None:

@@ -23,8 +23,9 @@ the stream: `_GuardedMAVLink` in channel.py routes every check here instead):
    has no stream and timestamp 0: its verdict is then the signature alone);
 2. only then the timestamp: an existing stream must go forward; a new stream may be at most
    60 s behind the vehicle's timestamp (the guide, pymavlink); after a restart nothing at or
-   below the restored floor (the saved timestamp + 60 s) is taken, so a packet accepted
-   before a kill -9 cannot be replayed after it (timestamps are saved every 30 s, session.py);
+   below the restored floor (the saved timestamp + RESTART_MARGIN) is taken, so a packet
+   accepted before a kill -9 cannot be replayed after it (the timestamp is saved every
+   second of signing time, session.py);
 3. accepted: the stream's timestamp, the vehicle's and every link's move up to the packet's
    (a client moves its own up to what it receives, so it stays ahead of the table).
 
@@ -45,7 +46,12 @@ from pymavlink.dialects.v20 import all as mavlink
 SIGNING_EPOCH_S = 1420070400          # 2015-01-01 00:00:00 UTC
 TICKS_PER_S = 100_000                 # signing timestamps count 10 us
 NEW_STREAM_WINDOW = 60 * TICKS_PER_S  # a new stream may be this far behind (the guide)
-RESTART_MARGIN = 60 * TICKS_PER_S     # after a restart: floor = saved + this (ArduPilot's +1 min)
+# after a restart nothing at or below saved + RESTART_MARGIN is taken: the timestamp is saved
+# every second of signing time (session.py), so this covers what was accepted before a
+# kill -9 with room for a late housekeeping; a station that reconnects at once is refused
+# until its clock passes the floor or it has seen the vehicle's signed output (ArduPilot
+# saves every 30 s and signs from saved + 60 s, but sets no floor on what it accepts)
+RESTART_MARGIN = 3 * TICKS_PER_S
 LOG_EVERY_S = 10.0                    # one refusal line per this much wall time at most
 MSG_ID_SETUP_SIGNING = 256
 
@@ -89,6 +95,7 @@ class SigningGuard:
         self.streams: dict[tuple[int, int, int], int] = {}
         self.refused: Counter = Counter()  # reason -> packets refused
         self.unsigned_taken = 0            # unsigned packets taken by the allow list
+        self.authentic = 0                 # packets signed with the key (timestamp good or not)
         self.on_change: Callable[[], None] | None = None   # the key changed: persist it now
         self.log = log
         self._clock = clock
@@ -138,8 +145,8 @@ class SigningGuard:
             self._configure(s)
 
     def restore(self, key: bytes | None, saved_timestamp: int) -> None:
-        """The state saved before a restart: the key, and a floor one minute past the saved
-        timestamp (saved at least every 30 s, so past anything accepted before the stop)."""
+        """The state saved before a restart: the key, and a floor RESTART_MARGIN past the
+        saved timestamp (saved every second, so past anything accepted before the stop)."""
         self.floor = max(self.floor, int(saved_timestamp) + RESTART_MARGIN) if key is not None else 0
         self.set_key(key, self.floor + 1)      # what the vehicle signs is above it: a peer syncs up
 
@@ -163,6 +170,7 @@ class SigningGuard:
         if self.key is None or not mavlink.MAVLink.check_signature(self._verifier, msgbuf, sysid, compid):
             self._pending = BAD_SIGNATURE
             return False
+        self.authentic += 1
         # the scratch state now holds the one stream pymavlink parsed: (link id, sysid, compid)
         (stream, ts), = v.stream_timestamps.items()
         last = self.streams.get(stream)
@@ -216,6 +224,17 @@ class SigningGuard:
             self.log(text)
 
     # --- SETUP_SIGNING ----------------------------------------------------------------
+    def take_setup(self, msg, sysid: int) -> None:
+        """A SETUP_SIGNING just decoded (channel.py applies it inside the parser, so the
+        next packet of the same datagram or TCP read is checked with the new key); logs
+        what changed.  A key that cannot be saved is logged and stays in use."""
+        try:
+            line = self.setup(msg, sysid)
+        except OSError as e:
+            line = f"signing: the new key is in use but could not be saved: {e.strerror or e}"
+        if line and self.log is not None:
+            self.log(f"{line} (from {msg.get_srcSystem()}/{msg.get_srcComponent()})")
+
     def setup(self, msg, sysid: int) -> str | None:
         """A SETUP_SIGNING that reached the vehicle (the parser already refused an unsigned
         or wrongly signed one while a key is set: it is not on the allow list).  Taken from

@@ -180,7 +180,7 @@ class UdpInLink(_UdpLink):
         if provisional:
             ch = self._new_channel()
         msgs, errors = ch.decode(data)
-        if msgs:
+        if msgs or ch.last_authentic:        # channel.py: a signed station behind the floor
             if provisional:
                 self._add_peer(addr, ch)
             self._last_heard[addr] = now
