@@ -66,7 +66,7 @@ def test_mission_option_wpl_plan_and_bad_files(tmp_path):
     started_without(bad, "bad.waypoints:2: mission item 0: command 31 not supported")
     junk = tmp_path / "junk.txt"
     junk.write_text("hello\n")
-    started_without(junk, "neither QGC WPL 110 nor a .plan")
+    started_without(junk, "junk.txt:1: neither QGC WPL 110 nor a .plan")
     survey = tmp_path / "s.plan"
     survey.write_text(json.dumps({"fileType": "Plan", "mission": {"items": [
         {"type": "ComplexItem", "complexItemType": "survey"}]}}))

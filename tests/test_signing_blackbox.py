@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import pathlib
+import sys
 
 import pytest
 
@@ -17,6 +18,7 @@ _TOOL = pathlib.Path(__file__).resolve().parent.parent / "tools" / "signing_atta
 def _tool():
     spec = importlib.util.spec_from_file_location("signing_attacks", _TOOL)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod            # dataclasses look their module up there
     spec.loader.exec_module(mod)
     return mod
 

@@ -56,7 +56,7 @@ def _read_text(path: str) -> str:
         with open(path, encoding="utf-8") as f:
             return f.read()
     except UnicodeDecodeError:
-        raise MissionFileError(f"{path}: not a text file (neither QGC WPL 110 nor a .plan)") from None
+        raise MissionFileError(f"{path}:1: not a text file (neither QGC WPL 110 nor a .plan)") from None
     except OSError as e:
         raise MissionFileError(f"{path}: {e.strerror or e}") from None
 
@@ -74,7 +74,7 @@ def read_mission_file(path: str | os.PathLike, mission_type: int = MISSION) -> M
         return MissionFile(path, "plan", {MISSION: plan.mission, FENCE: plan.fence, RALLY: plan.rally},
                            {MISSION: plan.labels}, plan.home, plan.notes)
     if not is_wpl(text):
-        raise MissionFileError(f"{path}: neither QGC WPL 110 nor a .plan file")
+        raise MissionFileError(f"{path}:1: neither QGC WPL 110 nor a .plan file")
     try:
         items, numbers = parse_wpl(text, path)
     except WplError as e:
