@@ -24,6 +24,7 @@ After each kill the file is read as the vehicle reads it:
 
 Figures only (nothing asserted); tests/test_kill9.py runs a short variant and asserts.
 Usage: python tools/kill9.py [-n 40] [--kinds params,mission,fence,rally,signing] [--seed 1]
+(MAVQUAD_TREE=DIR runs the `mavquad run` of another checkout, e.g. the tree before a change.)
 """
 from __future__ import annotations
 
@@ -222,7 +223,8 @@ def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print) ->
     signed_with = None                   # the key the vehicle holds (signing)
     for _ in range(n):
         tally.iterations += 1
-        rp = RunProcess("--link", "udpin:127.0.0.1:0", "--params", str(params), "--quiet")
+        rp = RunProcess("--link", "udpin:127.0.0.1:0", "--params", str(params), "--quiet",
+                        cwd=os.environ.get("MAVQUAD_TREE"))     # another checkout: its `before`
         if not rp.links or not rp.alive():
             tally.starts_failed += 1
             tally.notes.append(rp.stderr[-300:])
