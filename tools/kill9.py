@@ -18,6 +18,7 @@ After each kill the file is read as the vehicle reads it:
   lost     it holds a version older than the last one the vehicle acknowledged (for
            params: older than the last one acknowledged more than --bound-s before the kill;
            values acknowledged inside that window are counted as `in window`);
+  cut      saves the kill interrupted (their temporary file was there after the kill);
   temps    temporary files of an interrupted save still there after the next start
            (the start must remove them);
   starts   starts that failed (no banner, or the vehicle exited).
@@ -69,6 +70,7 @@ class Tally:
     lost: int = 0
     in_window: int = 0            # params acknowledged < bound before the kill, not on disk
     temps: int = 0
+    temps_at_kill: int = 0        # temporaries the kills left (a save was cut): cleaned at start?
     starts_failed: int = 0
     acked: int = 0                # acknowledged writes in all iterations
     notes: list = field(default_factory=list)
@@ -76,7 +78,8 @@ class Tally:
     def line(self) -> str:
         extra = f", {self.in_window} in the {BOUND_S:g} s window" if self.kind == "params" else ""
         return (f"{self.kind:8s} {self.iterations:3d} kills: {self.torn} torn, {self.lost} lost{extra}, "
-                f"{self.temps} temps left after a start, {self.starts_failed} failed starts "
+                f"{self.temps_at_kill} saves cut by a kill, {self.temps} temps left after the next start, "
+                f"{self.starts_failed} failed starts "
                 f"({self.acked} acknowledged writes)")
 
 
@@ -247,6 +250,7 @@ def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print) ->
         c.close()
         k = w.k
         tally.acked += len(w.acked)
+        tally.temps_at_kill += len(stale_temporaries(target))
         state, version = on_disk(kind, target, 0)
         if state == "torn":
             tally.torn += 1
