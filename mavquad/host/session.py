@@ -8,6 +8,7 @@ the links.
 from __future__ import annotations
 
 import os
+import sys
 import time
 
 import numpy as np
@@ -25,6 +26,7 @@ from mavquad.io.mission_file import MissionFileError, read_mission_file
 from mavquad.host.console import Console
 from mavquad.host.plan_store import PlanStore
 from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
+from mavquad.sim.failures import FAILURE_PARAMS, Failures
 from mavquad.io.param_file import ParamFile, ParamFileError, load_params
 from mavquad.io.atomic import check_parent
 from mavquad.io.signing_file import SigningFileError, SigningState, load_signing_file, write_signing_file
@@ -55,23 +57,29 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     profile's own inert parameters (mavlink/profile_params.py)."""
     store = cascade_params("tuned")
     for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
-                  PROFILE_PARAMS.get(profile, [])):
+                  FAILURE_PARAMS, PROFILE_PARAMS.get(profile, [])):
         store.add([d for d in table if d.name not in store])
     return store
 
 
-class Session:
-    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
-                 home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None, signing_path=None,
-                 loop_cls: type[RunLoop] = RunLoop):
-        """home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where
-        QGC planned the take-off), else DEFAULT_HOME.  signing_path: the signing state file
-        (io/signing_file.py); None: FILE.signing beside params_path, else in memory only.
-        loop_cls: the loop that serves the links (host/lockstep.py's LockstepLoop for an
-        in-process client on vehicle time)."""
-        self.links = links
+class VehicleAssembly:
+    """One vehicle's own parts, without links or a loop: its parameter store and --params
+    file, plant, battery, flight controller (the Autopilot), the Vehicle that steps both,
+    the mission, fence and rally kept beside the parameters, and its .tlog.  `Session`
+    serves one over its links; mavquad.host.fleet.FleetSession serves several in one loop.
+
+    home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where QGC
+    planned the take-off), else DEFAULT_HOME.  log_dir: the directory of its .tlog (created
+    if missing, its parent must exist).  signing_path: the signing state file
+    (io/signing_file.py); None: FILE.signing beside params_path, else in memory only; the
+    host hands the vehicle's SigningGuard to its links with use_links()."""
+
+    def __init__(self, *, sysid: int = 1, profile: str = "ardupilot", home=None,
+                 params_path=None, seed: int = 0, log_dir=None, mission_path=None,
+                 signing_path=None):
         self.warnings: list[str] = []
+        self.report_error = _report_to_stderr   # the loop's reporter, once there is one
+        self.log_line = _line_to_stderr         # the loop's log, once there is one
         if home is None:
             home = planned_home(mission_path) if mission_path else None
             if home is not None:
@@ -83,6 +91,7 @@ class Session:
         self.params = build_params(profile)
         self.param_file = None
         self.sysid = sysid
+        self.profile = profile
         if params_path:
             self.param_file = ParamFile(self.params, params_path, sysid=sysid,
                                         stack=STACK_NAMES.get(profile))
@@ -90,7 +99,7 @@ class Session:
                 self.warnings += self.param_file.load()
             except (ParamFileError, OSError) as e:
                 raise SessionError(str(e)) from None
-        self._init_signing(links, profile, signing_path or (f"{params_path}.signing" if params_path else None))
+        self._init_signing(profile, signing_path or (f"{params_path}.signing" if params_path else None))
         self.tlog = None
         folder = None
         if log_dir:
@@ -107,6 +116,7 @@ class Session:
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
         self.battery = Battery(TABLE_3_1.d_nm_s2, config_from_params(self.params))
+        self.failures = Failures(self.plant, self.battery, self.params)
         # the vehicle's rate check, before the firmware's rate groups are built from them
         # (the table's ranges and rules hold the same: a value that breaks it was refused
         # when set or loaded, so this is a one-line error, never a traceback)
@@ -118,17 +128,11 @@ class Session:
                                    on_reboot=self._land_at_home,
                                    save_params=self._save_params if params_path else None,
                                    load_params=self._load_params if params_path else None,
-                                   log_files=LogDirSource(folder) if folder else None)
+                                   log_files=LogDirSource(folder) if folder else None,
+                                   failures=self.failures)
         self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
         self._land_at_home()
         self._init_mission(params_path, mission_path)
-        self.console = Console(links, self.autopilot.commander)
-        self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
-                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
-                            log=log, watch=self.console.sent)
-        self.speed = speed
-        self.sysid = sysid
-        self.profile = profile
 
     # --- the Autopilot's parts, read-only (tests and tools inspect them) ----------------
     @property
@@ -139,12 +143,10 @@ class Session:
     def endpoint(self) -> MavlinkEndpoint:
         return self.autopilot.endpoint
 
-    def _init_signing(self, links, profile: str, path: str | None) -> None:
-        """One SigningGuard for every link (transports/signing.py), restored from its file."""
+    def _init_signing(self, profile: str, path: str | None) -> None:
+        """The vehicle's SigningGuard (transports/signing.py), restored from its file."""
         self.signing = SigningGuard(ALLOW_UNSIGNED.get(profile, ALLOW_UNSIGNED["ardupilot"]),
-                                    log=lambda text: self.loop._log(text))
-        for link in links:
-            link.use_signing(self.signing)
+                                    log=lambda text: self.log_line(text))
         self.signing_path = path
         self._signing_saved = 0
         if path is None:
@@ -163,6 +165,11 @@ class Session:
             self.warnings.append(f"signing {'on' if state.key else 'off'}: {path}")
         self.signing.on_change = self._save_signing
 
+    def use_links(self, links) -> None:
+        """The vehicle's links share its signing state (one key, one replay table)."""
+        for link in links:
+            link.use_signing(self.signing)
+
     def _save_signing(self) -> None:
         """Write the key and the timestamp now (OSError propagates)."""
         if self.signing_path is None:
@@ -179,7 +186,7 @@ class Session:
             try:
                 self._save_signing()
             except OSError as e:
-                self.loop._report("signing save", e, None)
+                self.report_error("signing save", e)
 
     def _init_mission(self, params_path, mission_path) -> None:
         """The mission, fence and rally kept beside --params, then --mission FILE over them
@@ -197,12 +204,14 @@ class Session:
         try:
             self.plans.save_changed()
         except OSError as e:
-            self.loop._report("mission save", e, None)
+            self.report_error("mission save", e)
 
     def _land_at_home(self) -> None:
-        """Landed, level, rotors stopped, at the origin (and the battery full again)."""
+        """Landed, level, rotors stopped, at the origin (the battery full again, injected
+        failures cleared: PX4 SITL's simulator restarts with the autopilot)."""
         self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
         self.battery.reset()
+        self.failures.reset()
 
     def _save_params(self) -> str | None:
         """PREFLIGHT_STORAGE save: write the --params file now."""
@@ -224,17 +233,58 @@ class Session:
             return str(e)
         return warnings[0] if warnings else None
 
-    def _housekeeping(self) -> None:
-        self.console.tick(self.vehicle.t_us)
+    def save_files(self) -> None:
+        """The slow chores of the vehicle's files (the host's housekeeping, ~100 ms):
+        changed mission and parameters saved, the signing timestamp every second, the tlog
+        flushed."""
         self._signing_housekeeping()
         self._save_mission()
         if self.param_file is not None:
             try:
                 self.param_file.maybe_save(time.monotonic())
             except OSError as e:
-                self.loop._report("params save", e, None)
+                self.report_error("params save", e)
         if self.tlog is not None:
             self.tlog.flush()
+
+    def close_files(self) -> None:
+        """Save parameters, mission and the signing state, close the log (each step even if
+        one fails)."""
+        try:
+            self._save_mission()
+            if self.param_file is not None:
+                self.param_file.close()
+            if self.signing.key is not None or (self.signing_path and os.path.exists(self.signing_path)):
+                self._save_signing()           # the last timestamp, at exit (the guide)
+        finally:
+            if self.tlog is not None:
+                self.tlog.close()
+
+
+class Session(VehicleAssembly):
+    """`mavquad run`'s one vehicle served over its links by one loop (`loop_cls`: host/
+    lockstep.py's LockstepLoop for an in-process client on vehicle time)."""
+
+    def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
+                 home=None, params_path=None, seed: int = 0,
+                 log_dir=None, log=None, mission_path=None, signing_path=None,
+                 loop_cls: type[RunLoop] = RunLoop):
+        super().__init__(sysid=sysid, profile=profile, home=home, params_path=params_path,
+                         seed=seed, log_dir=log_dir, mission_path=mission_path,
+                         signing_path=signing_path)
+        self.links = links
+        self.use_links(links)
+        self.console = Console(links, self.autopilot.commander)
+        self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
+                            speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
+                            log=log, watch=self.console.sent)
+        self.report_error = lambda what, e: self.loop._report(what, e, None)
+        self.log_line = self.loop._log
+        self.speed = speed
+
+    def _housekeeping(self) -> None:
+        self.console.tick(self.vehicle.t_us)
+        self.save_files()
 
     def banner(self) -> list[str]:
         lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
@@ -254,17 +304,18 @@ class Session:
     def close(self) -> None:
         """Save parameters, close the log and the sockets (each step even if one fails)."""
         try:
-            self._save_mission()
-            if self.param_file is not None:
-                self.param_file.close()
-            if self.signing.key is not None or (self.signing_path and os.path.exists(self.signing_path)):
-                self._save_signing()           # the last timestamp, at exit (the guide)
+            self.close_files()
         finally:
-            try:
-                if self.tlog is not None:
-                    self.tlog.close()
-            finally:
-                self.loop.close()
+            self.loop.close()
+
+
+def _line_to_stderr(text: str) -> None:
+    print(f"mavquad: {text}", file=sys.stderr, flush=True)
+
+
+def _report_to_stderr(what: str, e: Exception) -> None:
+    print(f"mavquad: error in {what}: {type(e).__name__}: {e} (kept running)", file=sys.stderr,
+          flush=True)
 
 
 def planned_home(mission_path: str) -> tuple[float, float, float] | None:
