@@ -88,7 +88,9 @@ def test_the_session_saves_before_the_ack(tmp_path):
 @pytest.mark.parametrize("kind", ["params", "mission", "fence", "rally", "signing"])
 def test_kill_9_during_writes_leaves_whole_files_and_loses_nothing_acknowledged(kind, tmp_path):
     k9 = _kill9()
-    tally = k9.run_kind(kind, 3, tmp_path, random.Random(7))
+    # params: whole files only here (the 1 s bound is wall time; the next test checks it on
+    # vehicle time); the other kinds acknowledge after the write: nothing acknowledged lost
+    tally = k9.run_kind(kind, 3, tmp_path, random.Random(7), bound_s=None)
     assert tally.starts_failed == 0, tally.notes
     assert tally.acked > 0
     assert (tally.torn, tally.lost, tally.temps) == (0, 0, 0), tally.notes

@@ -218,7 +218,10 @@ def on_disk(kind: str, path: Path, k_first: int) -> tuple[str, int | None]:
         return "torn", None
 
 
-def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print) -> Tally:
+def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print,
+             bound_s: float | None = BOUND_S) -> Tally:
+    """n kills of a vehicle writing `kind`.  bound_s None: params are not judged lost (a
+    wall-clock bound; tests check the bound on vehicle time instead)."""
     tally = Tally(kind)
     params = workdir / f"{kind}.parm"
     target = Path(str(params) + SUFFIX[kind])
@@ -256,7 +259,7 @@ def run_kind(kind: str, n: int, workdir: Path, rng: random.Random, log=print) ->
             tally.torn += 1
             continue
         if kind == "params":
-            durable = [a for a, t in w.acked if t < t_kill - BOUND_S]
+            durable = [a for a, t in w.acked if bound_s is not None and t < t_kill - bound_s]
             must = max(durable) if durable else None
             last = w.acked[-1][0] if w.acked else None
             behind = last is not None and (version is None or version < last)
