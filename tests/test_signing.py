@@ -107,7 +107,7 @@ def test_pymavlink_alone_records_the_timestamp_before_the_signature():
     ("ardupilot", {"RADIO_STATUS", "RADIO"}),                    # GCS_Signing.cpp accept_list
     ("px4", {"RADIO_STATUS", "ADSB_VEHICLE", "COLLISION"}),      # mavlink_sign_control.cpp
 ])
-def test_only_the_profiles_list_is_taken_unsigned(profile, allowed):     # BEHAVIOUR row 34
+def test_only_the_profiles_list_is_taken_unsigned(profile, allowed):     # BEHAVIOUR row 35
     v = Vehicle(profile)
     plain = gcs(key=None)
     msgs = {

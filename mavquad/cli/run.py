@@ -100,7 +100,12 @@ def _console_to_stderr(quiet: bool) -> None:
               help="MAVLink 2 signing state: a 'key HEX' line (64 hex digits) to start signed, and the "
                    "timestamp the vehicle saves; SETUP_SIGNING writes it [default: the --params "
                    "FILE.signing, else kept in memory only] (docs/SIGNING.md)")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="seed of the plant's and the sensors' noise")
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+              help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL "
+                   "(arming waits about 1 s for it); ideal: the controllers fly on the true state. "
+                   "Sets SIM_SENSORS")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--count", type=int, default=1, show_default=True, metavar="N",
@@ -119,8 +124,8 @@ def _console_to_stderr(quiet: bool) -> None:
               help="print only the start-up banner and errors, not the vehicle's events")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, signing_path, seed, log_dir,
-        count, instance, spacing_m, layout, port_step, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, signing_path, seed, sensors,
+        log_dir, count, instance, spacing_m, layout, port_step, quiet, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -142,8 +147,12 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
         if signing_path is not None:
             raise click.BadParameter("is for one vehicle; a fleet keeps each vehicle's key beside "
                                      "its --params (FILE.signing)", param_hint="'--signing-key'")
+        if sensors != "ideal" and count != 1:
+            # the fleet's batch plant steps every vehicle at once; its sensors are not wired yet
+            raise click.BadParameter("--sensors realistic flies one vehicle (not with --count)",
+                                     param_hint="'--sensors'")
         _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
-                   count, instance, spacing_m, layout, port_step, stats_out)
+                   count, instance, spacing_m, layout, port_step, stats_out, sensors)
         return
     opened = _open_links(links or DEFAULT_LINKS, sysid)
     stop = {"flag": False}
@@ -158,7 +167,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                               params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path, signing_path=signing_path)
+                              mission_path=mission_path, signing_path=signing_path, sensors=sensors)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():
@@ -178,7 +187,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
 
 
 def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
-               count, instance, spacing_m, layout, port_step, stats_out):
+               count, instance, spacing_m, layout, port_step, stats_out, sensors="ideal"):
     """--count / --instance: lay the fleet out (one line per problem), open every vehicle's
     links, serve them in one loop (one vehicle: the plain Session with instance I's
     conventions)."""
@@ -231,7 +240,7 @@ def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, se
                 m = members[0]
                 session = Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
                                   home=m.home, params_path=m.params_path, seed=seed,
-                                  log_dir=m.log_dir, mission_path=mission_path)
+                                  log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
             else:
                 session = FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
                                        mission_path=mission_path)

@@ -16,6 +16,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.commander.commander import Commander, commander_tables
+from firmware_sim.estimator import ESTIMATOR_PARAMS
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
 from firmware_sim.mavlink.profile_params import PROFILE_PARAMS
@@ -35,7 +36,8 @@ from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
 from mavquad.io.tlog import TlogWriter, log_directory, tlog_path
 from mavquad.transports.signing import ALLOW_UNSIGNED, TICKS_PER_S, SigningGuard
-from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, cascade_params
+from mavquad.sim.sensors import SENSOR_MODES, SENSOR_PARAMS
+from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, build_sensors, cascade_params
 
 
 # PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m]
@@ -57,7 +59,7 @@ def build_params(profile: str = "ardupilot") -> ParamStore:
     profile's own inert parameters (mavlink/profile_params.py)."""
     store = cascade_params("tuned")
     for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
-                  FAILURE_PARAMS, PROFILE_PARAMS.get(profile, [])):
+                  FAILURE_PARAMS, SENSOR_PARAMS, ESTIMATOR_PARAMS, PROFILE_PARAMS.get(profile, [])):
         store.add([d for d in table if d.name not in store])
     return store
 
@@ -70,13 +72,15 @@ class VehicleAssembly:
 
     home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where QGC
     planned the take-off), else DEFAULT_HOME.  log_dir: the directory of its .tlog (created
-    if missing, its parent must exist).  signing_path: the signing state file
-    (io/signing_file.py); None: FILE.signing beside params_path, else in memory only; the
-    host hands the vehicle's SigningGuard to its links with use_links()."""
+    if missing, its parent must exist).  sensors: "ideal" or "realistic" sets SIM_SENSORS
+    (over a --params file's value); None keeps the parameter (default 0, ideal).
+    signing_path: the signing state file (io/signing_file.py); None: FILE.signing beside
+    params_path, else in memory only; the host hands the vehicle's SigningGuard to its
+    links with use_links()."""
 
     def __init__(self, *, sysid: int = 1, profile: str = "ardupilot", home=None,
                  params_path=None, seed: int = 0, log_dir=None, mission_path=None,
-                 signing_path=None):
+                 sensors: str | None = None, signing_path=None):
         self.warnings: list[str] = []
         self.report_error = _report_to_stderr   # the loop's reporter, once there is one
         self.log_line = _line_to_stderr         # the loop's log, once there is one
@@ -112,6 +116,14 @@ class VehicleAssembly:
                 raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
             except ValueError as e:
                 raise SessionError(f"--log {e}") from None
+        if sensors is not None:
+            if sensors not in SENSOR_MODES:
+                raise SessionError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {sensors!r}")
+            dirty = self.param_file.dirty if self.param_file is not None else False
+            self.params.set("SIM_SENSORS", SENSOR_MODES.index(sensors))
+            if self.param_file is not None:
+                self.param_file.dirty = dirty   # a command-line choice is no change to save
+        self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
         bind_plant(self.params, self.plant)       # SIM_* parameters: model, drag, wind...
@@ -130,7 +142,8 @@ class VehicleAssembly:
                                    load_params=self._load_params if params_path else None,
                                    log_files=LogDirSource(folder) if folder else None,
                                    failures=self.failures)
-        self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot)
+        self.vehicle = Vehicle(self.params, self.plant, battery=self.battery, controller=self.autopilot,
+                               sensors=self._sensors())
         self._land_at_home()
         self._init_mission(params_path, mission_path)
 
@@ -206,12 +219,27 @@ class VehicleAssembly:
         except OSError as e:
             self.report_error("mission save", e)
 
+    @property
+    def sensors(self) -> str:
+        """The sensors flown: "ideal" or "realistic" (SIM_SENSORS at start or the last reboot)."""
+        return SENSOR_MODES[int(self.params["SIM_SENSORS"])]
+
+    def _sensors(self):
+        """A fresh sensor suite for SIM_SENSORS (None: ideal), seeded from the run's seed."""
+        return build_sensors(self.params, self.sensors, self.seed, self.home)
+
     def _land_at_home(self) -> None:
         """Landed, level, rotors stopped, at the origin (the battery full again, injected
-        failures cleared: PX4 SITL's simulator restarts with the autopilot)."""
+        failures cleared: PX4 SITL's simulator restarts with the autopilot).  At a reboot
+        the sensors start again too (SIM_SENSORS is read here) and the estimator with them,
+        as on a board that powers up."""
         self.plant.reset(hover_state(0.0, 0.0, 0.0), on_ground=True)
         self.battery.reset()
         self.failures.reset()
+        vehicle = getattr(self, "vehicle", None)
+        if vehicle is not None:
+            vehicle.sensors = self._sensors()
+            self.autopilot.firmware.estimator = None
 
     def _save_params(self) -> str | None:
         """PREFLIGHT_STORAGE save: write the --params file now."""
@@ -267,10 +295,10 @@ class Session(VehicleAssembly):
 
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
-                 log_dir=None, log=None, mission_path=None, signing_path=None,
-                 loop_cls: type[RunLoop] = RunLoop):
+                 log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop,
+                 sensors: str | None = None, signing_path=None):
         super().__init__(sysid=sysid, profile=profile, home=home, params_path=params_path,
-                         seed=seed, log_dir=log_dir, mission_path=mission_path,
+                         seed=seed, log_dir=log_dir, mission_path=mission_path, sensors=sensors,
                          signing_path=signing_path)
         self.links = links
         self.use_links(links)
@@ -287,7 +315,7 @@ class Session(VehicleAssembly):
         self.save_files()
 
     def banner(self) -> list[str]:
-        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, home "
+        lines = [f"vehicle sysid {self.sysid}, profile {self.profile}, sensors {self.sensors}, home "
                  f"{self.home[0]:.7f},{self.home[1]:.7f},{self.home[2]:g} m, speed {self.speed:g}x"]
         lines += [f"link {link.describe()}" for link in self.links]
         lines += self.warnings
