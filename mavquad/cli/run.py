@@ -95,6 +95,11 @@ def _console_to_stderr(quiet: bool) -> None:
 @click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
               help="mission to load at start: QGC WPL 110 text, or a QGC .plan file (its mission, "
                    "geofence and rally points, as if uploaded)")
+@click.option("--signing-key", "signing_path", type=click.Path(dir_okay=False), default=None,
+              metavar="FILE",
+              help="MAVLink 2 signing state: a 'key HEX' line (64 hex digits) to start signed, and the "
+                   "timestamp the vehicle saves; SETUP_SIGNING writes it [default: the --params "
+                   "FILE.signing, else kept in memory only] (docs/SIGNING.md)")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="seed of the plant's and the sensors' noise")
 @click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
@@ -119,8 +124,8 @@ def _console_to_stderr(quiet: bool) -> None:
               help="print only the start-up banner and errors, not the vehicle's events")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, sensors, log_dir,
-        count, instance, spacing_m, layout, port_step, quiet, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, signing_path, seed, sensors,
+        log_dir, count, instance, spacing_m, layout, port_step, quiet, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -139,6 +144,9 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
     home = _parse_home(home_text) if given else None
     _console_to_stderr(quiet)
     if count != 1 or instance is not None:
+        if signing_path is not None:
+            raise click.BadParameter("is for one vehicle; a fleet keeps each vehicle's key beside "
+                                     "its --params (FILE.signing)", param_hint="'--signing-key'")
         _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
                    count, instance, spacing_m, layout, port_step, stats_out, sensors)
         return
@@ -155,7 +163,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                               params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path, sensors=sensors)
+                              mission_path=mission_path, signing_path=signing_path, sensors=sensors)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():

@@ -138,8 +138,10 @@ class FleetSession:
         self.loop = loop_cls(self.stepper, self.endpoint, self.links, tick_us=self.stepper.period_us,
                              speed=speed, tlog=None, housekeeping=self._housekeeping, log=log,
                              watch=self._sent)
-        for k, v in enumerate(self.vehicles):
+        for k, (v, links) in enumerate(zip(self.vehicles, links_per_member)):
+            v.use_links(links)                       # its own key and replay table
             v.report_error = lambda what, e: self.loop._report(what, e, None)
+            v.log_line = self.loop._log
             # spread the vehicles' stream phases over a second (in whole ms): in phase, a
             # fleet of 100 built all its 2 Hz messages in one 37 ms burst every 0.5 s
             v.endpoint.streams.phase_us = (k * STREAM_PHASE_SPREAD_US // len(self.vehicles)) // 1000 * 1000

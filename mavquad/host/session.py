@@ -7,6 +7,7 @@ the links.
 """
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -28,10 +29,13 @@ from mavquad.host.plan_store import PlanStore
 from mavquad.sim.battery import BATTERY_PARAMS, Battery, config_from_params
 from mavquad.sim.failures import FAILURE_PARAMS, Failures
 from mavquad.io.param_file import ParamFile, ParamFileError, load_params
+from mavquad.io.atomic import check_parent
+from mavquad.io.signing_file import SigningFileError, SigningState, load_signing_file, write_signing_file
 from mavquad.sim.plant import Plant, PlantConfig, hover_state
 from mavquad.host.runtime import RunLoop, RunStats
 from mavquad.sim.sim_params import SIM_PARAMS, bind_plant
 from mavquad.io.tlog import TlogWriter, log_directory, tlog_path
+from mavquad.transports.signing import ALLOW_UNSIGNED, TICKS_PER_S, SigningGuard
 from mavquad.sim.sensors import SENSOR_MODES, SENSOR_PARAMS
 from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, build_sensors, cascade_params
 
@@ -40,6 +44,10 @@ from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, build_sensors, casc
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 # the QGC .params header's "# Stack:" line, as QGroundControl names the firmware
 STACK_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4 Pro"}
+# the signing timestamp is saved when it is this far past the saved one, and at exit (the
+# MAVLink guide asks at least once a minute; ArduPilot's save_signing_timestamp saves every
+# 30 s to flash; a small file once a second keeps signing.RESTART_MARGIN short)
+SIGNING_SAVE_EVERY = 1 * TICKS_PER_S
 
 
 class SessionError(RuntimeError):
@@ -65,13 +73,17 @@ class VehicleAssembly:
     home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where QGC
     planned the take-off), else DEFAULT_HOME.  log_dir: the directory of its .tlog (created
     if missing, its parent must exist).  sensors: "ideal" or "realistic" sets SIM_SENSORS
-    (over a --params file's value); None keeps the parameter (default 0, ideal)."""
+    (over a --params file's value); None keeps the parameter (default 0, ideal).
+    signing_path: the signing state file (io/signing_file.py); None: FILE.signing beside
+    params_path, else in memory only; the host hands the vehicle's SigningGuard to its
+    links with use_links()."""
 
     def __init__(self, *, sysid: int = 1, profile: str = "ardupilot", home=None,
                  params_path=None, seed: int = 0, log_dir=None, mission_path=None,
-                 sensors: str | None = None):
+                 sensors: str | None = None, signing_path=None):
         self.warnings: list[str] = []
         self.report_error = _report_to_stderr   # the loop's reporter, once there is one
+        self.log_line = _line_to_stderr         # the loop's log, once there is one
         if home is None:
             home = planned_home(mission_path) if mission_path else None
             if home is not None:
@@ -91,6 +103,7 @@ class VehicleAssembly:
                 self.warnings += self.param_file.load()
             except (ParamFileError, OSError) as e:
                 raise SessionError(str(e)) from None
+        self._init_signing(profile, signing_path or (f"{params_path}.signing" if params_path else None))
         self.tlog = None
         folder = None
         if log_dir:
@@ -144,6 +157,51 @@ class VehicleAssembly:
     def endpoint(self) -> MavlinkEndpoint:
         return self.autopilot.endpoint
 
+    def _init_signing(self, profile: str, path: str | None) -> None:
+        """The vehicle's SigningGuard (transports/signing.py), restored from its file."""
+        self.signing = SigningGuard(ALLOW_UNSIGNED.get(profile, ALLOW_UNSIGNED["ardupilot"]),
+                                    log=lambda text: self.log_line(text))
+        self.signing_path = path
+        self._signing_saved = 0
+        if path is None:
+            return
+        reason = check_parent(path)
+        if reason:
+            raise SessionError(reason)
+        try:
+            state, notes = load_signing_file(path)
+        except SigningFileError as e:
+            raise SessionError(f"{e} (the vehicle does not start unsigned from a damaged key file)") from None
+        self.warnings += notes
+        if state is not None:
+            self.signing.restore(state.key, state.timestamp)
+            self._signing_saved = self.signing.timestamp
+            self.warnings.append(f"signing {'on' if state.key else 'off'}: {path}")
+        self.signing.on_change = self._save_signing
+
+    def use_links(self, links) -> None:
+        """The vehicle's links share its signing state (one key, one replay table)."""
+        for link in links:
+            link.use_signing(self.signing)
+
+    def _save_signing(self) -> None:
+        """Write the key and the timestamp now (OSError propagates)."""
+        if self.signing_path is None:
+            return
+        g = self.signing
+        g.refresh()
+        write_signing_file(self.signing_path, SigningState(g.key, g.timestamp))
+        self._signing_saved = g.timestamp
+
+    def _signing_housekeeping(self) -> None:
+        g = self.signing
+        g.refresh()
+        if g.key is not None and g.timestamp - self._signing_saved >= SIGNING_SAVE_EVERY:
+            try:
+                self._save_signing()
+            except OSError as e:
+                self.report_error("signing save", e)
+
     def _init_mission(self, params_path, mission_path) -> None:
         """The mission, fence and rally kept beside --params, then --mission FILE over them
         (plan_store.py)."""
@@ -153,6 +211,8 @@ class VehicleAssembly:
         except MissionFileError as e:
             raise SessionError(str(e)) from None
         self.autopilot.mission_loaded()
+        if params_path:
+            self.autopilot.mission.saver = self.plans.save_type   # MISSION_ACK after the write
 
     def _save_mission(self) -> None:
         try:
@@ -204,7 +264,9 @@ class VehicleAssembly:
 
     def save_files(self) -> None:
         """The slow chores of the vehicle's files (the host's housekeeping, ~100 ms):
-        changed mission and parameters saved, the tlog flushed."""
+        changed mission and parameters saved, the signing timestamp every second, the tlog
+        flushed."""
+        self._signing_housekeeping()
         self._save_mission()
         if self.param_file is not None:
             try:
@@ -215,11 +277,14 @@ class VehicleAssembly:
             self.tlog.flush()
 
     def close_files(self) -> None:
-        """Save parameters and mission, close the log (each step even if one fails)."""
+        """Save parameters, mission and the signing state, close the log (each step even if
+        one fails)."""
         try:
             self._save_mission()
             if self.param_file is not None:
                 self.param_file.close()
+            if self.signing.key is not None or (self.signing_path and os.path.exists(self.signing_path)):
+                self._save_signing()           # the last timestamp, at exit (the guide)
         finally:
             if self.tlog is not None:
                 self.tlog.close()
@@ -232,15 +297,18 @@ class Session(VehicleAssembly):
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
                  log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop,
-                 sensors: str | None = None):
+                 sensors: str | None = None, signing_path=None):
         super().__init__(sysid=sysid, profile=profile, home=home, params_path=params_path,
-                         seed=seed, log_dir=log_dir, mission_path=mission_path, sensors=sensors)
+                         seed=seed, log_dir=log_dir, mission_path=mission_path, sensors=sensors,
+                         signing_path=signing_path)
         self.links = links
+        self.use_links(links)
         self.console = Console(links, self.autopilot.commander)
         self.loop = loop_cls(self.vehicle, self.autopilot, links, tick_us=self.vehicle.period_us,
                             speed=speed, tlog=self.tlog, housekeeping=self._housekeeping,
                             log=log, watch=self.console.sent)
         self.report_error = lambda what, e: self.loop._report(what, e, None)
+        self.log_line = self.loop._log
         self.speed = speed
 
     def _housekeeping(self) -> None:
@@ -268,6 +336,10 @@ class Session(VehicleAssembly):
             self.close_files()
         finally:
             self.loop.close()
+
+
+def _line_to_stderr(text: str) -> None:
+    print(f"mavquad: {text}", file=sys.stderr, flush=True)
 
 
 def _report_to_stderr(what: str, e: Exception) -> None:
