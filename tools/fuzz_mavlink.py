@@ -77,7 +77,9 @@ def main() -> None:
         n = state["n"]
         rate = n / (now - state["t0"])
         what = "total" if final else "so far"
-        print(f"fuzz_mavlink: {n:,} inputs {what}, {rate:,.0f} inputs/s "
+        ep = vehicle.session.endpoint
+        print(f"fuzz_mavlink: {n:,} inputs {what}, {rate:,.0f} inputs/s; {ep.received:,} messages "
+              f"reached the handler, {ep.errors_comm:,} bad "
               f"({now - state['t0']:.1f} s; vehicle time {vehicle.session.vehicle.t_us / 1e6:.1f} s; "
               f"profile {args.profile}; {'atheris' if atheris else 'random bytes'}"
               f"{', instrumented' if atheris and not args.no_instrument else ''})", flush=True)

@@ -97,7 +97,10 @@ class Commander:
         self.arbiter = ModeArbiter(self.modes, self.ctx, initial_mode)
         self._guided = self.modes["GUIDED"]
         self._auto = self.modes["AUTO"]
-        self.failsafes = Failsafes(self.ctx, self.arbiter, self._guided, self._disarm)
+        self.failsafes = Failsafes(
+            self.ctx, self.arbiter, self._guided, self._disarm,
+            estimator_status=lambda t: self.firmware.estimator_status(t) if self.firmware else None,
+            profile=self.profile)
         self.fence_monitor = FenceMonitor(self.ctx, self.arbiter)
         self.crash_check = CrashCheck(self.profile, params, self.message,
                                       lambda: self._disarm(self._arm_texts["disarmed"]))
@@ -295,7 +298,9 @@ class Commander:
     # --- arming ---------------------------------------------------------------------
     def prearm_reason(self) -> str | None:
         """Why arming would be refused now, or None (also SYS_STATUS's PREARM_CHECK bit)."""
-        return prearm_reason(self.ctx, self.arbiter.active, self.fence_monitor, self._prearm_hooks)
+        fw = self.firmware
+        est = fw.estimator_status(self.ctx.t_us) if fw is not None else None
+        return prearm_reason(self.ctx, self.arbiter.active, self.fence_monitor, self._prearm_hooks, est)
 
     def arm(self, force: bool = False) -> str | None:
         ctx = self.ctx

@@ -96,7 +96,17 @@ def _console_to_stderr(quiet: bool) -> None:
 @click.option("--mission", "mission_path", type=click.Path(dir_okay=False, exists=True), default=None,
               help="mission to load at start: QGC WPL 110 text, or a QGC .plan file (its mission, "
                    "geofence and rally points, as if uploaded)")
-@click.option("--seed", type=int, default=0, show_default=True, help="seed of the plant's noise")
+@click.option("--signing-key", "signing_path", type=click.Path(dir_okay=False), default=None,
+              metavar="FILE",
+              help="MAVLink 2 signing state: a 'key HEX' line (64 hex digits) to start signed, and the "
+                   "timestamp the vehicle saves; SETUP_SIGNING writes it [default: the --params "
+                   "FILE.signing, else kept in memory only] (docs/SIGNING.md)")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="seed of the plant's and the sensors' noise")
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+              help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL "
+                   "(arming waits about 1 s for it); ideal: the controllers fly on the true state. "
+                   "Sets SIM_SENSORS")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--count", type=int, default=1, show_default=True, metavar="N",
@@ -123,9 +133,9 @@ def _console_to_stderr(quiet: bool) -> None:
                    "silent longest if it has been silent 5 s, else it is refused (logged)")
 @click.option("--stats", "stats_out", is_flag=True, hidden=True,
               help="print the loop's measurements as one JSON line on stderr at exit")
-def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed, log_dir,
-        count, instance, spacing_m, layout, port_step, quiet, tcp_max_clients, tcp_idle_timeout,
-        udp_max_peers, stats_out):
+def run(links, speed, sysid, profile, home_text, params_path, mission_path, signing_path, seed, sensors,
+        log_dir, count, instance, spacing_m, layout, port_step, quiet, tcp_max_clients,
+        tcp_idle_timeout, udp_max_peers, stats_out):
     """Serve one vehicle over MAVLink until Ctrl-C.
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
@@ -147,8 +157,11 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
     limits = LinkLimits(tcp_max_clients=tcp_max_clients, tcp_idle_timeout_s=tcp_idle_timeout,
                         udp_max_peers=udp_max_peers)
     if count != 1 or instance is not None:
+        if signing_path is not None:
+            raise click.BadParameter("is for one vehicle; a fleet keeps each vehicle's key beside "
+                                     "its --params (FILE.signing)", param_hint="'--signing-key'")
         _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
-                   count, instance, spacing_m, layout, port_step, stats_out, limits)
+                   count, instance, spacing_m, layout, port_step, stats_out, sensors, limits)
         return
     opened = _open_links(links or DEFAULT_LINKS, sysid, limits)
     stop = {"flag": False}
@@ -163,7 +176,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
         try:
             session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                               params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path)
+                              mission_path=mission_path, signing_path=signing_path, sensors=sensors)
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():
@@ -183,7 +196,8 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, seed
 
 
 def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
-               count, instance, spacing_m, layout, port_step, stats_out, limits):
+               count, instance, spacing_m, layout, port_step, stats_out, sensors="ideal",
+               limits=None):
     """--count / --instance: lay the fleet out (one line per problem), open every vehicle's
     links, serve them in one loop (one vehicle: the plain Session with instance I's
     conventions)."""
@@ -236,9 +250,10 @@ def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, se
                 m = members[0]
                 session = Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
                                   home=m.home, params_path=m.params_path, seed=seed,
-                                  log_dir=m.log_dir, mission_path=mission_path)
+                                  log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
             else:
                 session = FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
+                                       sensors=sensors,
                                        mission_path=mission_path)
         except SessionError as e:
             raise click.ClickException(str(e)) from None

@@ -20,6 +20,8 @@ from mavquad.host.scheduler import Scheduler
 from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one vehicle and a batch
 from mavquad.sim.vehicle import build_vehicle
 
+SETTLE_S = 3.0      # realistic sensors: hold the start point this long before the step
+BOOT_S = 1.5        # ... of which held at rest (booting)
 DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
         ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
 
@@ -40,27 +42,37 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
              from_ned: tuple[float, float, float] = (0.0, 0.0, -10.0), duration_s: float = 5.0,
              gains: str = "tuned", model: str = "full", speed: float | None = None, seed: int = 0,
              airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
-             params_override: dict | None = None, faults: Sequence[FaultEvent] = ()) -> StepResult:
+             params_override: dict | None = None, faults: Sequence[FaultEvent] = (),
+             sensors: str = "ideal") -> StepResult:
     """Fly the step; speed None = as fast as possible, else paced at speed x real time.
-    faults: motor faults at vehicle times (mavquad/sim/fault_plan.py)."""
+    faults: motor faults at vehicle times from the step (mavquad/sim/fault_plan.py).
+    sensors "realistic": the cascade flies on the estimator, which first boots and settles
+    for SETTLE_S at the start point (settle(); the log's t = 0 is the step)."""
     x, y, z = frames.paper_from_ned(*to_ned)
     sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
-    vehicle = build_vehicle(FixedSetpoint(sp), preset=gains, model=model, airframe=airframe,
-                            seed=seed, plant_config=plant_config)
+    x0, y0, z0 = frames.paper_from_ned(*from_ned)
+    source = FixedSetpoint(PositionSetpoint(x_m=x0, y_m=y0, z_m=z0, psi_rad=0.0)
+                           if sensors == "realistic" else sp)
+    vehicle = build_vehicle(source, preset=gains, model=model, airframe=airframe,
+                            seed=seed, plant_config=plant_config, sensors=sensors)
     if params_override:
         vehicle.params.update(params_override)
-    x0, y0, z0 = frames.paper_from_ned(*from_ned)
     vehicle.plant.reset(hover_state(x0, y0, z0), on_ground=False)
+    t0_us = 0
+    if sensors == "realistic":
+        settle(vehicle, hover_state(x0, y0, z0))
+        t0_us = vehicle.t_us
+        source.setpoint = sp
     clock = LockstepClock() if speed is None else RealTimeClock(speed, period_us=vehicle.period_us)
     if speed is not None:
         prepare_realtime()
     log = FlightLog()
     sched = Scheduler(vehicle, clock)
-    sched.every(LOG_RATE_HZ, lambda t: log.record(t, vehicle))
+    sched.every(LOG_RATE_HZ, lambda t: log.record(t - t0_us, vehicle))
     if faults:                        # checked at 1 kHz: a fault lands on its physics tick
         plan = FaultPlan(faults, vehicle.plant)
-        sched.every(vehicle.physics_hz, plan.due)
-    end_us = int(round(duration_s * 1e6))
+        sched.every(vehicle.physics_hz, lambda t: plan.due(t - t0_us))
+    end_us = t0_us + int(round(duration_s * 1e6))
     diverged = False
 
     def blown_up() -> bool:     # stop a run whose state left any sane range
@@ -71,6 +83,18 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
 
     sched.run_until(end_us, should_stop=blown_up)
     return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock)
+
+
+def settle(vehicle, state: tuple, boot_s: float = BOOT_S, settle_s: float = SETTLE_S) -> None:
+    """Before a step on realistic sensors: the vehicle boots held at rest at `state` for
+    boot_s (as a real one boots on the ground: the start-up gyro calibration needs it
+    still, and the estimator aligns), then flies free holding the start point until
+    settle_s (the GPS is used from about 1.1 s)."""
+    while vehicle.t_us < boot_s * 1e6:
+        vehicle.step()
+        vehicle.plant.reset(state, on_ground=False)
+    while vehicle.t_us < settle_s * 1e6:
+        vehicle.step()
 
 
 def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock) -> StepResult:

@@ -111,13 +111,15 @@ class FleetSession:
     """N vehicles (mavquad.host.instances.Member each) on their opened links, one loop.
 
     `links_per_member[k]` are vehicle k's opened links, whose link_id is their index in the
-    concatenation of all (the loop's list).  Each vehicle's plant noise is seeded with
-    `seed + k`, so vehicles differ and the fleet is deterministic for a seed."""
+    concatenation of all (the loop's list).  Each vehicle's plant and sensor noise is
+    seeded with `seed + k`, so vehicles differ and the fleet is deterministic for a seed.
+    sensors: "ideal" or "realistic" for every vehicle (each reads its own plant, which the
+    batch physics keeps current)."""
 
     def __init__(self, members: Sequence[Member], links_per_member: Sequence[Sequence], *,
                  profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
                  mission_path=None, log=None, loop_cls: type[RunLoop] = RunLoop,
-                 batch_min: int = BATCH_MIN_VEHICLES):
+                 batch_min: int = BATCH_MIN_VEHICLES, sensors: str | None = None):
         self.members = list(members)
         self.links = [link for links in links_per_member for link in links]
         self.profile = profile
@@ -126,7 +128,7 @@ class FleetSession:
         for k, m in enumerate(self.members):
             self.vehicles.append(VehicleAssembly(
                 sysid=m.sysid, profile=profile, home=m.home, params_path=m.params_path,
-                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path))
+                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path, sensors=sensors))
         ids = [[link.link_id for link in links] for links in links_per_member]
         self.consoles = [Console(list(links), v.commander, who=f"sysid {v.sysid}: ")
                          for v, links in zip(self.vehicles, links_per_member)]
@@ -136,8 +138,10 @@ class FleetSession:
         self.loop = loop_cls(self.stepper, self.endpoint, self.links, tick_us=self.stepper.period_us,
                              speed=speed, tlog=None, housekeeping=self._housekeeping, log=log,
                              watch=self._sent)
-        for k, v in enumerate(self.vehicles):
+        for k, (v, links) in enumerate(zip(self.vehicles, links_per_member)):
+            v.use_links(links)                       # its own key and replay table
             v.report_error = lambda what, e: self.loop._report(what, e, None)
+            v.log_line = self.loop._log
             # spread the vehicles' stream phases over a second (in whole ms): in phase, a
             # fleet of 100 built all its 2 Hz messages in one 37 ms burst every 0.5 s
             v.endpoint.streams.phase_us = (k * STREAM_PHASE_SPREAD_US // len(self.vehicles)) // 1000 * 1000

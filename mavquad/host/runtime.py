@@ -24,7 +24,7 @@ machine from the vehicle: at 1x its clock and its heartbeat keep time (tools/flo
 
 Peers handed to the endpoint are `(link_index, key)`; a message the endpoint returns with a
 peer goes to that peer only, with None to every peer of every link. SETUP_SIGNING is handled
-here, at link level: the key applies to the link it arrived on.
+here, at link level: the key is the vehicle's, for every link (transports/signing.py).
 """
 from __future__ import annotations
 
@@ -45,7 +45,6 @@ POLL_PERIOD_US = 4000     # the endpoint's poll() between receptions: 250 Hz of 
 MIN_WAIT_NS = 30_000      # a tick due sooner than this runs now: a select() sleep costs more
                           # than it saves (at 40x a tick is 25 us); measured +25 % held speed
 MSG_ID_SETUP_SIGNING = 256
-MSG_ID_RADIO_STATUS = 109
 _LATENESS_BIN_US = 10
 _LATENESS_BINS = 20_000   # 10 us bins up to 200 ms
 
@@ -85,6 +84,7 @@ class RunStats:
     handler_errors: int = 0              # exceptions raised by the endpoint (kept going)
     input_s: float = 0.0                 # wall time spent reading and handling input
     budget_waits: int = 0                # wakes that left input waiting: budget spent
+    signing_refused: int = 0             # packets refused by signing (each counted once)
     wall_s: float = 0.0
     vehicle_s: float = 0.0
     late_max_us: float = 0.0
@@ -115,7 +115,7 @@ class RunStats:
             "slips": self.slips, "msgs_in": self.msgs_in, "msgs_out": self.msgs_out,
             "comm_errors": self.comm_errors, "kernel_drops": self.kernel_drops,
             "handler_errors": self.handler_errors, "input_s": round(self.input_s, 3),
-            "budget_waits": self.budget_waits,
+            "budget_waits": self.budget_waits, "signing_refused": self.signing_refused,
         }
 
 
@@ -244,24 +244,10 @@ class RunLoop:
                     self._log(text)
 
     def _setup_signing(self, link: Link, msg) -> None:
-        """SETUP_SIGNING: the key for this link (all zero switches signing off)."""
-        if msg.target_system not in (0, link.sysid):
-            return
-        key = bytes(msg.secret_key)
-        if len(key) != 32:
-            self.stats.comm_errors += 1
-            return
-        if not any(key):
-            link.set_signing(None)
-            self._log(f"signing off on {link.describe()}")
-            return
-        # RADIO_STATUS comes unsigned from SiK radios; ArduPilot lets it through too.
-        link.set_signing(key, allow_unsigned=lambda msgid: msgid == MSG_ID_RADIO_STATUS)
-        for peer_key in link.peers():
-            ch = link.channel(peer_key)
-            if ch is not None:
-                ch.advance_signing_timestamp(msg.initial_timestamp)
-        self._log(f"signing on for {link.describe()}")
+        """SETUP_SIGNING never reaches the endpoint: the link's parser applied it already,
+        before the next packet, for every link (transports/channel.py, signing.py
+        SigningGuard.setup: taken only from a link signed with the current key, or while
+        signing is off; docs/SIGNING.md)."""
 
     # --- outbound -----------------------------------------------------------------------
     def _send(self, out) -> None:
@@ -429,9 +415,15 @@ class RunLoop:
         stats.late_sum_us += late_sum_ns / 1000.0
         stats.late_max_us = max(stats.late_max_us, late_max_ns / 1000.0)
         stats.msgs_out = sum(link.packets_out for link in links)
+        self._count_signing()
         stats.wall_s = (mono() - wall0_ns) * 1e-9
         stats.vehicle_s = (vehicle.t_us - t_start_us) * 1e-6
         return stats
+
+    def _count_signing(self) -> None:
+        """RunStats.signing_refused from the links' guard (one per vehicle: counted once)."""
+        self.stats.signing_refused = sum({id(link.signing): link.signing.refused_total
+                                          for link in self.links}.values())
 
     def _flush(self) -> None:
         for link in self.links:

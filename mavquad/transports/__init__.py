@@ -10,10 +10,11 @@ from mavquad.transports.url import LinkSpec, LinkURLError, parse_link_url
 
 
 def open_link(url: str | LinkSpec, sysid: int = 1, link_id: int = 0,
-              limits: LinkLimits = DEFAULT_LIMITS) -> Link:
+              limits: LinkLimits | None = None) -> Link:
     """Open a link; raises LinkURLError (bad string) or LinkError (cannot open).
-    `limits`: the client and peer bounds of network links (limits.py)."""
+    `limits`: the client and peer bounds of network links (limits.py; None: the defaults)."""
     spec = parse_link_url(url) if isinstance(url, str) else url
+    limits = limits or DEFAULT_LIMITS
     if spec.kind == "udpout":
         from mavquad.transports.udp import UdpOutLink
         return UdpOutLink(spec, sysid, link_id, limits)

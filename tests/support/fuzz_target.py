@@ -13,7 +13,9 @@ An input is read as up to MAX_MESSAGES messages, each:
     payload            the message's wire-length payload (short: zero-filled, as MAVLink 2
                        truncates); the field values are whatever the bytes say -- NaN,
                        inf, any enum
-so coverage guidance works on field values instead of fighting CRCs: pymavlink packs the
+(SETUP_SIGNING is left out: the link applies it, and one random key would leave every
+later input unsigned and refused; tools/signing_attacks.py attacks signing), so coverage
+guidance works on field values instead of fighting CRCs: pymavlink packs the
 frame (header, CRC with CRC_EXTRA) from the payload, the vehicle's link parses it back.
 
 A failure is anything the vehicle must never do with any input: an exception out of the
@@ -35,7 +37,7 @@ HANDLED_TYPES = sorted({
     "COMMAND_LONG", "COMMAND_INT", "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET",
     "FILE_TRANSFER_PROTOCOL", "SET_POSITION_TARGET_LOCAL_NED", "SET_POSITION_TARGET_GLOBAL_INT",
     "SET_ATTITUDE_TARGET", "MANUAL_CONTROL", "RC_CHANNELS_OVERRIDE", "SET_MODE",
-    "REQUEST_DATA_STREAM", "PING", "TIMESYNC", "SETUP_SIGNING", "HEARTBEAT", "FOLLOW_TARGET",
+    "REQUEST_DATA_STREAM", "PING", "TIMESYNC", "HEARTBEAT", "FOLLOW_TARGET",
     "GLOBAL_POSITION_INT", "PLAY_TUNE", "PLAY_TUNE_V2", "SERIAL_CONTROL", "LOG_REQUEST_LIST",
     "LOG_REQUEST_DATA", "LOG_REQUEST_END", "LOG_ERASE", "MISSION_COUNT", "MISSION_ITEM",
     "MISSION_ITEM_INT", "MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_REQUEST_LIST",
