@@ -441,9 +441,14 @@ class MavlinkEndpoint:
             return
         vel = tuple(float(v) for v in msg.vel) if msg.est_capabilities & 2 else (math.nan,) * 3
         heading = None
-        q = msg.attitude_q
-        if msg.est_capabilities & 8 and all(math.isfinite(v) for v in q) and any(q):
-            heading = frames.ned_euler_from_quaternion(*q)[2]
+        if msg.est_capabilities & 8:
+            try:
+                heading = frames.ned_euler_from_quaternion(*msg.attitude_q)[2]
+            except ValueError:
+                # zero, not finite, or finite parts whose norm overflows (3e38 each) or
+                # vanishes (1e-45): no usable attitude, the heading stays unknown
+                # (found by tools/fuzz_mavlink.py: tests/fuzz_corpus/quaternion-*)
+                heading = None
         self._lead_report("FOLLOW_TARGET", sender, msg.lat, msg.lon, float(msg.alt), vel, heading, None)
 
     def _on_global_position_int(self, msg, sender, now_us):
