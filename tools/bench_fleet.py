@@ -11,8 +11,8 @@ asserted):
 3. --physics: the plant's cost per vehicle step, scalar Plant vs the fleet's numpy batch,
    at N = 1 .. 200 (where batching pays: mavquad.sim.fleet_physics.BATCH_MIN_VEHICLES).
 
-Usage: python tools/bench_fleet.py [--counts 1,10,50,100] [--seconds S] [--no-search]
-                                   [--physics] [--profile px4|ardupilot]
+Usage: python tools/bench_fleet.py [--counts 1,10,50,100] [--seconds S] [--no-search] [--hover]
+                                   [--processes P] [--physics] [--profile px4|ardupilot]
 """
 from __future__ import annotations
 
@@ -111,17 +111,25 @@ class Station:
         self.sock.close()
 
 
-def fleet_run(n: int, seconds: float, profile: str, hover: bool = False) -> dict:
+def fleet_run(n: int, seconds: float, profile: str, hover: bool = False, processes: int = 1) -> dict:
     """N vehicles at 1x for `seconds` of wall time after start-up, telemetry to one station
-    (hover: every vehicle armed and hovering first)."""
+    (hover: every vehicle armed and hovering first); processes > 1 splits the fleet over
+    that many `mavquad run --count` processes (--instance offsets: sysids stay 1..N), one
+    per core.  The factor is the worst process's, the CPU their sum."""
     station = Station()
     port = station.port
-    proc = RunProcess("--count", str(n), "--profile", profile, "--quiet", "--stats",
-                      "--link", f"udpout:127.0.0.1:{port}", "--port-step", "0",
-                      banner_timeout_s=120)
+    share = [n // processes + (1 if k < n % processes else 0) for k in range(processes)]
+    procs = []
+    first = 0
+    for count in share:
+        procs.append(RunProcess("--count", str(count), "--instance", str(first), "--profile", profile,
+                                "--quiet", "--stats", "--link", f"udpout:127.0.0.1:{port}",
+                                "--port-step", "0", banner_timeout_s=120))
+        first += count
     try:
-        if not proc.alive():
-            raise RuntimeError(proc.stderr)
+        for proc in procs:
+            if not proc.alive():
+                raise RuntimeError(proc.stderr)
         time.sleep(1.0)                              # past start-up
         flying = station.take_off_all(n, profile) if hover else None
         if hover and not flying:
@@ -129,22 +137,25 @@ def fleet_run(n: int, seconds: float, profile: str, hover: bool = False) -> dict
         time.sleep(1.0 if hover else 0.0)
         station.drain(decode=False)
         station.packets = 0
-        c0, t0 = cpu_s(proc.proc.pid), time.monotonic()
+        c0, t0 = sum(cpu_s(p.proc.pid) for p in procs), time.monotonic()
         while time.monotonic() - t0 < seconds:
             station.drain(decode=False)
             time.sleep(0.005)
-        c1, t1 = cpu_s(proc.proc.pid), time.monotonic()
+        c1, t1 = sum(cpu_s(p.proc.pid) for p in procs), time.monotonic()
         packets = station.packets
     finally:
-        proc.stop(signal.SIGINT, timeout_s=30)
+        for proc in procs:
+            proc.stop(signal.SIGINT, timeout_s=30)
         station.close()
-    stats = {}
-    for line in proc.stderr_lines:
-        if line.startswith("{"):
-            stats = json.loads(line)
+    stats = []
+    for proc in procs:
+        for line in proc.stderr_lines:
+            if line.startswith("{"):
+                stats.append(json.loads(line))
     wall = t1 - t0
-    return {"n": n, "factor": stats.get("realtime_factor", 0.0), "slips": stats.get("slips"),
-            "late_p99_us": stats.get("late_p99_us"),
+    return {"n": n, "factor": min((s.get("realtime_factor", 0.0) for s in stats), default=0.0),
+            "slips": sum(s.get("slips", 0) for s in stats) if stats else None,
+            "late_p99_us": max((s.get("late_p99_us", 0) for s in stats), default=None),
             "cpu_us_per_vehicle_s": 1e6 * (c1 - c0) / (wall * n),       # at 1x: vehicle s = wall s
             "cpu_share": (c1 - c0) / wall, "station_pkts_s": packets / wall}
 
@@ -153,12 +164,13 @@ def held(r: dict) -> bool:
     return r["factor"] >= 0.98 and not r["slips"]
 
 
-def largest_held(lo: int, hi: int, seconds: float, profile: str, hover: bool) -> tuple[int, list]:
+def largest_held(lo: int, hi: int, seconds: float, profile: str, hover: bool,
+                 processes: int = 1) -> tuple[int, list]:
     """Bisection for the largest N held at 1x, given lo held and hi not."""
     tried = []
     while hi - lo > max(1, lo // 20):
         mid = (lo + hi) // 2
-        r = fleet_run(mid, seconds, profile, hover)
+        r = fleet_run(mid, seconds, profile, hover, processes)
         tried.append(r)
         print(f"  N = {mid}: factor {r['factor']:.3f}, slips {r['slips']}", flush=True)
         lo, hi = (mid, hi) if held(r) else (lo, mid)
@@ -203,6 +215,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0, help="wall seconds measured per run")
     ap.add_argument("--profile", default="px4", choices=["px4", "ardupilot"])
     ap.add_argument("--no-search", action="store_true", help="skip the largest-N search")
+    ap.add_argument("--processes", type=int, default=1,
+                    help="split the fleet over this many processes (--instance offsets)")
     ap.add_argument("--hover", action="store_true",
                     help="every vehicle armed and hovering (else landed) while measured")
     ap.add_argument("--physics", action="store_true", help="only the plant's scalar/batch costs")
@@ -213,13 +227,14 @@ def main() -> None:
             print(f"  {n:4d}  {scalar:6.2f}  {batched:6.2f}")
         return
     counts = [int(c) for c in args.counts.split(",")]
-    print(f"fleet at --speed 1, {'hovering' if args.hover else 'landed'}, profile {args.profile}, "
+    print(f"fleet at --speed 1 in {args.processes} process(es), "
+          f"{'hovering' if args.hover else 'landed'}, profile {args.profile}, "
           "default telemetry to one station, "
           f"{args.seconds:g} s measured per run (2 cores; numbers move with other load)")
     print("   N  factor  slips  late_p99_us  cpu_us/vehicle_s  cpu_share  station_pkts/s")
     results = []
     for n in counts:
-        r = fleet_run(n, args.seconds, args.profile, args.hover)
+        r = fleet_run(n, args.seconds, args.profile, args.hover, args.processes)
         results.append(r)
         print(f"{n:4d}  {r['factor']:6.3f}  {r['slips']!s:>5}  {r['late_p99_us']!s:>11}  "
               f"{r['cpu_us_per_vehicle_s']:16.0f}  {r['cpu_share']:9.2f}  {r['station_pkts_s']:14.0f}",
@@ -232,7 +247,7 @@ def main() -> None:
         print(f"largest fleet held at 1x: at least {max(counts)} (every count held)")
         return
     lo = max([n for n in ok if n < min(bad)], default=1)
-    best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover)
+    best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover, args.processes)
     print(f"largest fleet held at 1x: {best} vehicles")
 
 
