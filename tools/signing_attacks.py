@@ -354,13 +354,24 @@ def run(only=ATTACKS, log=print) -> dict[str, str]:
                     st.send(arm_msg(st, 0))
                 st = v.station()
                 served(st)
-                data = st.send(arm_msg(st))
-                _ack(st, M.MAV_CMD_COMPONENT_ARM_DISARM)
+                # the capture must be a packet the vehicle took (a station's first packets
+                # after a restart may sit below the restart floor until it has synced up)
+                captured = None
+                for _ in range(10):
+                    data = st.send(arm_msg(st))
+                    got = _ack(st, M.MAV_CMD_COMPONENT_ARM_DISARM)
+                    if got is not None and got.result == M.MAV_RESULT_ACCEPTED:
+                        captured = data
+                        break
+                    time.sleep(0.2)
+                data = captured
                 st.send(arm_msg(st, 0))
                 _ack(st, M.MAV_CMD_COMPONENT_ARM_DISARM)
             finally:
                 v.stop(signal.SIGKILL)
-            if "restart-replay" in only:
+            if "restart-replay" in only and data is None:
+                report("restart-replay", "no accepted ARM to capture")
+            elif "restart-replay" in only:
                 v.start()
                 try:
                     attacker = Peer("udp", v.udp_addr())

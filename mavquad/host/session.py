@@ -175,6 +175,15 @@ class VehicleAssembly:
         self.warnings += notes
         if state is not None:
             self.signing.restore(state.key, state.timestamp)
+            if state.key is not None:
+                # the raised floor goes to disk at once: the vehicle signs above it and its
+                # stations sync up to it, so until the clock passes it nothing newer would be
+                # saved, and a kill -9 in that time would restart on the old floor, below
+                # what this run accepted (a replay of it would pass)
+                try:
+                    self._save_signing()
+                except OSError as e:
+                    raise SessionError(f"{path}: {e.strerror or e}") from None
             self._signing_saved = self.signing.timestamp
             self.warnings.append(f"signing {'on' if state.key else 'off'}: {path}")
         self.signing.on_change = self._save_signing
