@@ -164,6 +164,18 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
                    count, instance, spacing_m, layout, port_step, stats_out, sensors, limits)
         return
     opened = _open_links(links or DEFAULT_LINKS, sysid, limits)
+
+    def build():
+        from mavquad.host.session import Session
+        return Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
+                       params_path=params_path, seed=seed, log_dir=log_dir,
+                       mission_path=mission_path, signing_path=signing_path, sensors=sensors)
+    _serve(build, opened, stats_out)
+
+
+def _serve(build, opened_links, stats_out: bool) -> None:
+    """Build the session (`build()`; a SessionError is one line), print its banner, serve
+    until SIGINT/SIGTERM, then close it (or, if it was never built, the opened links)."""
     stop = {"flag": False}
 
     def _stop(signum, frame):
@@ -172,11 +184,9 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
     old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
     session = None
     try:
-        from mavquad.host.session import Session, SessionError
+        from mavquad.host.session import SessionError
         try:
-            session = Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
-                              params_path=params_path, seed=seed, log_dir=log_dir,
-                              mission_path=mission_path, signing_path=signing_path, sensors=sensors)
+            session = build()
         except SessionError as e:
             raise click.ClickException(str(e)) from None
         for line in session.banner():
@@ -187,7 +197,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
         if session is not None:
             session.close()
         else:
-            for link in opened:
+            for link in opened_links:
                 link.close()
         for s, h in old.items():
             signal.signal(s, h)
@@ -235,43 +245,18 @@ def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, se
             for link in mine:
                 link.close()
         raise click.ClickException(f"vehicle sysid {m.sysid}: {e}") from None
-    stop = {"flag": False}
 
-    def _stop(signum, frame):
-        stop["flag"] = True
-
-    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
-    session = None
-    try:
-        from mavquad.host.session import Session, SessionError
+    def build():
         from mavquad.host.fleet import FleetSession
-        try:
-            if len(members) == 1:
-                m = members[0]
-                session = Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
-                                  home=m.home, params_path=m.params_path, seed=seed,
-                                  log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
-            else:
-                session = FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
-                                       sensors=sensors,
-                                       mission_path=mission_path)
-        except SessionError as e:
-            raise click.ClickException(str(e)) from None
-        for line in session.banner():
-            click.echo(f"mavquad: {line}", err=True)
-        sys.stderr.flush()
-        stats = session.run(lambda: stop["flag"])
-    finally:
-        if session is not None:
-            session.close()
-        else:
-            for mine in opened:
-                for link in mine:
-                    link.close()
-        for s, h in old.items():
-            signal.signal(s, h)
-    if stats_out:
-        click.echo(json.dumps(stats.summary()), err=True)
+        from mavquad.host.session import Session
+        if len(members) == 1:
+            m = members[0]
+            return Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
+                           home=m.home, params_path=m.params_path, seed=seed,
+                           log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
+        return FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
+                            sensors=sensors, mission_path=mission_path)
+    _serve(build, [link for mine in opened for link in mine], stats_out)
 
 
 if __name__ == "__main__":
