@@ -51,8 +51,11 @@ def test_batch_follows_each_single_vehicle_to_1e_9(model, duration_s):
     assert not sim.diverged.any()
     assert len(log.t_s) == int(duration_s * 100)
     for i, c in enumerate(cases):
+        # the batch steps every tick: so does the reference (its plant merges held-input
+        # ticks by default, a difference of ~1e-8 m: tests/test_plant.py)
         ref = run_step(c["to"], math.radians(c["yaw"]), duration_s=duration_s, gains=c["gains"],
-                       model=model, airframe=c["airframe"])
+                       model=model, airframe=c["airframe"],
+                       plant_config=PlantConfig(model=model, merge_held_steps=False))
         assert np.array_equal(log.t_s, ref.log.column("t_s"))
         for col in COLUMNS:
             want = ref.log.column(col)
@@ -77,7 +80,8 @@ def test_batch_plant_matches_plant_through_ground_contact_and_motor_lag():
              (1.0, 2.0, 0.0, 0, 0, 0, 0, 0, 0, 0, 0, 0),
              (0.0, 0.0, 5.0, 0.2, 0, 0, 0, 0, 1.0, 0.1, 0, 0)]
     on_ground = [False, True, False]
-    plants = [Plant(a, PlantConfig(model="full", wind_xyz_m_s=(1.0, -0.5, 0.0))) for a in afs]
+    plants = [Plant(a, PlantConfig(model="full", wind_xyz_m_s=(1.0, -0.5, 0.0), merge_held_steps=False))
+              for a in afs]
     for p, s, g in zip(plants, start, on_ground):
         p.reset(s, on_ground=g)
     bp.reset(np.array(start).T, on_ground=on_ground)

@@ -47,3 +47,11 @@ def test_quaternion_is_the_zyx_rotation_of_the_plant(phi, theta, psi):
     v = np.array([0.3, -1.2, 9.0])
     # the sensor model's R^T v (eq. 7 via NOTES erratum 4) is the same rotation
     assert R.T @ v == pytest.approx(body_from_ground(phi, theta, psi, v))
+
+
+def test_euler_of_rotation_is_euler_to_the_bit():
+    from firmware_sim.estimator.attitude import euler, euler_of_rotation, from_euler, rotation
+    rng = np.random.default_rng(3)
+    for phi, theta, psi in rng.uniform(-1.5, 1.5, (500, 3)):
+        q = from_euler(phi, theta, 2.0 * psi)
+        assert euler_of_rotation(rotation(q)) == euler(q)

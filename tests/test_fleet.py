@@ -113,7 +113,8 @@ def _fleet(n, turbulence=0.0):
     vs = []
     h = TABLE_3_1.hover_w_sq
     for k in range(n):
-        p = Plant(TABLE_3_1, PlantConfig(turbulence_sigma_m_s=turbulence), np.random.default_rng(k))
+        p = Plant(TABLE_3_1, PlantConfig(turbulence_sigma_m_s=turbulence, merge_held_steps=False),
+                  np.random.default_rng(k))            # a step per tick, as the batch
         p.reset(hover_state(0.0, 0.0, 5.0 + k), on_ground=False)
         cmd = MotorCommand(h * (1.0 + 0.01 * k), h, h * (1.0 - 0.005 * k), h)
         vs.append(_V(p, cmd))

@@ -119,3 +119,68 @@ def test_sim_parameters_drive_the_plant():
         params.set("SIM_WIND_N", math.nan)
     params.set("SIM_MODEL", 1)
     assert p.config.model == "simplified"
+
+
+# --- one RK4 step over a held input (plant.py, merge_held_steps) --------------------------
+def _counting(p: Plant) -> list:
+    calls = [0]
+    deriv = p._deriv
+
+    def counted(*a):
+        calls[0] += 1
+        return deriv(*a)
+    p._deriv = counted
+    return calls
+
+
+def _reference_step(s, cmd, dt):
+    """What one RK4 step of dt on `cmd` gives (a per-tick plant stepped once)."""
+    q = Plant(config=PlantConfig(merge_held_steps=False))
+    q.reset(s)
+    q.step(cmd, dt)
+    return q.state
+
+
+def test_ticks_with_a_held_command_are_one_rk4_step_taken_when_the_state_is_read():
+    cmd = MotorCommand(HOVER_SQ * 1.05, HOVER_SQ, HOVER_SQ * 0.97, HOVER_SQ)
+    p = Plant()
+    p.reset(hover_state(0, 0, 10))
+    calls = _counting(p)
+    for _ in range(3):
+        p.step(cmd, 0.001)
+    assert calls[0] == 4                         # the third tick reached 3 ms: one RK4 step
+    assert p.state == _reference_step(hover_state(0, 0, 10), cmd, 0.003)
+    p.step(cmd, 0.001)
+    assert calls[0] == 4                         # pending, until read
+    s1 = p.state
+    assert calls[0] == 8
+    # a new command ends the held interval: the old one flies its 1 ms first
+    p.step(cmd, 0.001)
+    other = MotorCommand(*[HOVER_SQ] * 4)
+    p.step(other, 0.001)
+    s2 = _reference_step(s1, cmd, 0.001)
+    assert p.state == _reference_step(s2, other, 0.001)
+
+
+def test_turbulence_or_motor_lag_step_every_tick():
+    for p in (Plant(config=PlantConfig(turbulence_sigma_m_s=0.5)), Plant(Airframe(motor_tau_s=0.02))):
+        p.reset(hover_state(0, 0, 10))
+        calls = _counting(p)
+        for _ in range(3):
+            p.step(HOVER, 0.001)
+        assert calls[0] == 12
+
+
+@pytest.mark.parametrize("to,yaw", [((5.0, -5.0, -15.0), 0.5), ((50.0, 0.0, -10.0), 0.0)])
+def test_merged_steps_fly_the_per_tick_trajectory(to, yaw):
+    """The closed loop (the cascade commands at 400 Hz, 2-3 ms apart) on merged steps
+    against one RK4 step per 1 ms tick: measured 4.5e-8 m, 5e-8 rad at most (the big step
+    saturates the tilt)."""
+    from mavquad.experiments.step import run_step
+    merged = run_step(to, yaw, duration_s=6.0)
+    per_tick = run_step(to, yaw, duration_s=6.0, plant_config=PlantConfig(merge_held_steps=False))
+    for col, tol in (("north_m", 1e-6), ("east_m", 1e-6), ("down_m", 1e-6), ("roll_rad", 1e-6),
+                     ("pitch_rad", 1e-6), ("yaw_rad", 1e-6)):
+        a, b = np.array(merged.log.column(col)), np.array(per_tick.log.column(col))
+        assert np.max(np.abs(a - b)) <= tol, col
+    assert np.ptp(np.array(merged.log.column("north_m"))) > 4.0       # it flew the step

@@ -14,6 +14,7 @@ from mavquad.experiments.batch_steps import run_steps
 from mavquad.experiments.paper import FROM_NED, STEP_TO_NED, STEP_YAW_RAD, _overrides
 from mavquad.experiments.step import run_step
 from mavquad.sim import batch
+from mavquad.sim.plant import PlantConfig
 
 OPTIONS = {"PSC_D_ON_ERR": 1, "ATC_D_ON_ERR": 1, "PSC_D_FLT_N": 100.0, "ATC_D_FLT_N": 60.0}
 
@@ -24,7 +25,8 @@ def test_the_batch_follows_the_single_vehicle_with_the_derivative_on_the_error()
     r = run_steps(STEP_TO_NED, STEP_YAW_RAD, from_ned=FROM_NED, duration_s=3.0, n=3,
                   params_override=_overrides([("tuned", c) for c in cases]))
     for i, c in enumerate(cases):
-        ref = run_step(STEP_TO_NED, STEP_YAW_RAD, duration_s=3.0, params_override=c)
+        ref = run_step(STEP_TO_NED, STEP_YAW_RAD, duration_s=3.0, params_override=c,
+                       plant_config=PlantConfig(merge_held_steps=False))   # a step per tick, as the batch
         for col in ("north_m", "down_m", "roll_rad", "yaw_rad", "w1_rad_s"):
             want, got = ref.log.column(col), r.column(col)[:, i]
             assert np.max(np.abs(got - want)) <= 1e-9 * max(1.0, np.max(np.abs(want))), (i, col)

@@ -44,6 +44,15 @@ def euler(q) -> tuple[float, float, float]:
     return phi, theta, psi
 
 
+def euler_of_rotation(R) -> tuple[float, float, float]:
+    """euler(q) from rotation(q): the same expressions (R[7] = 2 (y z + w x), R[8] =
+    1 - 2 (x^2 + y^2), -R[6] = 2 (w y - x z), R[3], R[0]), so the same floats, without
+    recomputing the products (the 400 Hz path)."""
+    s = -R[6]
+    return (math.atan2(R[7], R[8]), math.asin(1.0 if s > 1.0 else (-1.0 if s < -1.0 else s)),
+            math.atan2(R[3], R[0]))
+
+
 def from_euler(phi: float, theta: float, psi: float) -> tuple[float, float, float, float]:
     cr, sr = math.cos(phi / 2), math.sin(phi / 2)
     cp, sp = math.cos(theta / 2), math.sin(theta / 2)
@@ -84,9 +93,11 @@ class AttitudeFilter:
         self.R = rotation(self.q)
         self.aligned = True
 
-    def update(self, imu, mag, tilt_ground, dt: float, w_acc: float, w_mag: float, w_bias: float,
+    def update(self, gyro_x: float, gyro_y: float, gyro_z: float, fx: float, fy: float, fz: float,
+               mag, tilt_ground, dt: float, w_acc: float, w_mag: float, w_bias: float,
                dec_rad: float) -> None:
-        """One IMU reading; mag: a new (x, y, z) body field or None; tilt_ground: the GPS
+        """One IMU reading (body rates [rad/s], specific force [m/s^2]; FLU, as floats: the
+        400 Hz path); mag: a new (x, y, z) body field or None; tilt_ground: the GPS
         tilt correction [rad/s; ground frame] (estimator.py) or None: then the
         accelerometer's own, while its norm is within 10 % of g."""
         R = self.R
@@ -97,7 +108,6 @@ class AttitudeFilter:
             cy = R[1] * tx + R[4] * ty + R[7] * tz
             cz = R[2] * tx + R[5] * ty + R[8] * tz
         else:
-            fx, fy, fz = imu.ax_m_s2, imu.ay_m_s2, imu.az_m_s2
             norm = math.sqrt(fx * fx + fy * fy + fz * fz)
             if abs(norm - GRAVITY_M_S2) < _ACC_GATE:
                 kx, ky, kz = R[6], R[7], R[8]          # R^T e_z: "up" in the body
@@ -118,10 +128,12 @@ class AttitudeFilter:
                 cz += R[8] * k
         b = self.bias
         if dt > 0.0:
-            for i, c in enumerate((cx, cy, cz)):
-                v = b[i] - w_bias * c * dt
-                b[i] = BIAS_MAX_RAD_S if v > BIAS_MAX_RAD_S else (-BIAS_MAX_RAD_S if v < -BIAS_MAX_RAD_S else v)
-        gx, gy, gz = imu.gx_rad_s - b[0], imu.gy_rad_s - b[1], imu.gz_rad_s - b[2]
+            b0, b1, b2 = b[0] - w_bias * cx * dt, b[1] - w_bias * cy * dt, b[2] - w_bias * cz * dt
+            m = BIAS_MAX_RAD_S
+            if not (-m <= b0 <= m and -m <= b1 <= m and -m <= b2 <= m):
+                b0, b1, b2 = (m if v > m else (-m if v < -m else v) for v in (b0, b1, b2))
+            b[0], b[1], b[2] = b0, b1, b2
+        gx, gy, gz = gyro_x - b[0], gyro_y - b[1], gyro_z - b[2]
         self.rates = (gx, gy, gz)
         wx, wy, wz = gx + cx, gy + cy, gz + cz
         w, x, y, z = self.q

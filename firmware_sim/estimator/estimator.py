@@ -27,7 +27,7 @@ from collections import deque
 
 from firmware_sim import atmosphere, frames
 from firmware_sim.airframe import GRAVITY_M_S2
-from firmware_sim.estimator.attitude import AttitudeFilter, euler
+from firmware_sim.estimator.attitude import AttitudeFilter, euler_of_rotation
 from firmware_sim.estimator.navigation import Navigation
 from firmware_sim.estimator.params import ESTIMATOR_PARAMS
 from firmware_sim.estimator.status import NOT_STARTED, EstimatorStatus
@@ -106,15 +106,15 @@ class Estimator:
         att = self.att
         tilt = self._tilt_corr if t_us - self._tilt_corr_us < GPS_STALE_US else None
         w = self._weights
-        att.update(imu, new_mag, tilt, dt, w[0], w[1], w[2], w[3])
+        att.update(gx, gy, gz, fx, fy, fz, new_mag, tilt, dt, w[0], w[1], w[2], w[3])
         R = att.R
-        acc = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
-               R[6] * fx + R[7] * fy + R[8] * fz - GRAVITY_M_S2)
         nav = self.nav
-        nav.predict(t_us, acc, dt, GRAVITY_M_S2)
-        if raw.baro is not None and raw.baro.seq != self._baro_seq:
+        nav.predict(t_us, R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
+                    R[6] * fx + R[7] * fy + R[8] * fz - GRAVITY_M_S2, dt, GRAVITY_M_S2)
+        baro, gps = raw.baro, raw.gps
+        if baro is not None and baro.seq != self._baro_seq:
             self._fuse_baro(raw, t_us)
-        if raw.gps is not None and raw.gps.seq != self._gps_seq:
+        if gps is not None and gps.seq != self._gps_seq:
             self._fuse_gps(raw, t_us)
         if self._fusing and t_us - self._gps_fused_us > w[4]:
             self._fusing = False                       # GPS lost: dead reckoning has ended
@@ -122,11 +122,11 @@ class Estimator:
         if not self._fusing and t_us >= self._fake_due_us:
             self._fake_due_us = t_us + FAKE_POS_PERIOD_US
             self._fuse_fake_position(t_us)
-        x, lag = nav.x, nav.lag                        # nav.output(i), written out
-        phi, theta, psi = euler(att.q)
+        (X, Y, Z), (lx, ly, lz) = nav.x, nav.lag       # nav.output(i), written out
+        phi, theta, psi = euler_of_rotation(R)
         wx, wy, wz = att.rates
-        self.estimate = Estimate(x[0][0] - lag[0][0], x[1][0] - lag[1][0], x[2][0] - lag[2][0],
-                                 x[0][1] - lag[0][1], x[1][1] - lag[1][1], x[2][1] - lag[2][1],
+        self.estimate = Estimate(X[0] - lx[0], Y[0] - ly[0], Z[0] - lz[0],
+                                 X[1] - lx[1], Y[1] - ly[1], Z[1] - lz[1],
                                  phi, theta, psi, wx, wy, wz)
         self._last_t_us = t_us
         return self.estimate

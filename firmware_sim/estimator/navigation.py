@@ -95,11 +95,10 @@ class Navigation:
         self.lag = [[0.0, 0.0] for _ in range(3)]      # correction not yet in the output (p, v)
         self.S = [0.0, 0.0, 0.0]      # integral of the rotated specific force R f [m/s; ground]
 
-    def predict(self, t_us: int, acc, dt: float, g: float) -> None:
-        """One IMU reading: acc = R f - g [m/s^2; ground frame] over dt (written out per
-        axis: the 400 Hz path)."""
+    def predict(self, t_us: int, ax: float, ay: float, az: float, dt: float, g: float) -> None:
+        """One IMU reading: (ax, ay, az) = R f - g [m/s^2; ground frame] over dt (written
+        out per axis: the 400 Hz path)."""
         S = self.S
-        ax, ay, az = acc
         S[0] += ax * dt
         S[1] += ay * dt
         S[2] += (az + g) * dt
@@ -115,9 +114,13 @@ class Navigation:
         a = az - Z[2]
         Z[0] += Z[1] * dt + a * h
         Z[1] += a * dt
-        for lag in self.lag:
-            lag[0] *= keep
-            lag[1] *= keep
+        lx, ly, lz = self.lag
+        lx[0] *= keep
+        lx[1] *= keep
+        ly[0] *= keep
+        ly[1] *= keep
+        lz[0] *= keep
+        lz[1] *= keep
         self.history.append((t_us, X[0], Y[0], Z[0], X[1], Y[1], Z[1], S[0], S[1], S[2]))
 
     def output(self, i: int) -> tuple[float, float]:

@@ -22,6 +22,7 @@ from mavquad.sim.vehicle import build_vehicle
 
 SETTLE_S = 3.0      # realistic sensors: hold the start point this long before the step
 BOOT_S = 1.5        # ... of which held at rest (booting)
+DIVERGENCE_CHECK_US = 10_000
 DOFS = (("north", "north_m", False), ("east", "east_m", False), ("down", "down_m", False),
         ("roll", "roll_rad", True), ("pitch", "pitch_rad", True), ("yaw", "yaw_rad", True))
 
@@ -77,6 +78,8 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
 
     def blown_up() -> bool:     # stop a run whose state left any sane range
         nonlocal diverged
+        if vehicle.t_us % DIVERGENCE_CHECK_US:    # at 100 Hz: reading the state every
+            return False                          # tick would integrate every tick (plant.py)
         s = vehicle.plant.state
         diverged = not all(math.isfinite(v) for v in s) or abs(s[0] - x) > 1e4 or abs(s[1] - y) > 1e4
         return diverged

@@ -15,6 +15,15 @@
 - Motor faults: each rotor's thrust (and torque) scaled by `motor_gain` (1 healthy, 0 dead,
   0.5 a weak motor: ArduPilot SITL's SIM_ENGINE_MUL, PX4's injected "motor off"), applied
   to the commanded w^2 before the speed limit, so the mixer saturates as it would.
+- Steps over a held input (PlantConfig.merge_held_steps, on by default): the rotor inputs change only
+  when the flight controller commands (its attitude loop, 400 Hz), and the wind only with
+  turbulence, so consecutive physics ticks with the same command and a constant wind are
+  one RK4 step over their sum (at most MAX_MERGED_STEP_S), taken when the state is next
+  read (`state`, `on_ground`), the command changes, or the sum reaches the limit.  The
+  host's tick stays 1 ms (time stamps, the lockstep clock, fault times); what changes is
+  the integrator's step: 2-3 ms instead of 1 ms, for RK4 on this model a difference far
+  below what any test or sensor resolves (tests/test_plant.py measures it: README, Design),
+  at 2.5 times fewer model evaluations.  With motor lag or turbulence every tick is a step.
 - Crashes (`crash_limits`): touching the ground faster than a vertical speed, or tilted
   more than an angle, is a crash: the vehicle ends on its side (roll 90 deg towards where
   it leaned), at rest, its propellers broken (no thrust) until the next reset.  What the
@@ -38,6 +47,9 @@ from firmware_sim.xp import scalar_form
 from mavquad.sim.model import MODELS, constants_from_airframe, rk4_step, rotor_inputs
 
 _TURB_BLOCK = 1024
+# the longest RK4 step over a held input: the longest interval of the 400 Hz attitude loop
+# on the 1 ms tick (its commands come 2 or 3 ms apart); PX4's gz worlds step 4 ms
+MAX_MERGED_STEP_S = 0.003
 
 
 @dataclass(frozen=True)
@@ -46,6 +58,9 @@ class PlantConfig:
     wind_xyz_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)   # paper frame
     turbulence_sigma_m_s: float = 0.0        # per-axis standard deviation
     turbulence_tau_s: float = 2.0            # correlation time
+    # one RK4 step over consecutive ticks with a held input (module docstring); False: a
+    # step per tick, as mavquad.sim.batch.BatchPlant steps (tests compare the two)
+    merge_held_steps: bool = True
 
     def __post_init__(self) -> None:
         if self.model not in MODELS:
@@ -110,6 +125,7 @@ class Plant:
     def __init__(self, airframe: Airframe = TABLE_3_1, config: PlantConfig = PlantConfig(),
                  rng: np.random.Generator | None = None):
         self.revision = 0              # bumped by set_truth and reset (a fleet re-reads them)
+        self._pending_s = 0.0          # time stepped but not yet integrated (a held input)
         self.set_truth(airframe, config)
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._turb = [0.0, 0.0, 0.0]
@@ -122,8 +138,35 @@ class Plant:
         self.crash_reason: str | None = None
         self.reset(hover_state(), on_ground=False)
 
+    # --- the state, integrated up to now when read ---------------------------------------
+    @property
+    def state(self) -> tuple:
+        """(x, y, z, x', y', z', phi, theta, psi, w_x, w_y, w_z) now [paper frame, SI]."""
+        if self._pending_s:
+            self._integrate()
+        return self._state
+
+    @state.setter
+    def state(self, state: tuple) -> None:
+        self._pending_s = 0.0          # placed: what was pending is void
+        self._state = state
+
+    @property
+    def on_ground(self) -> bool:
+        if self._pending_s:
+            self._integrate()
+        return self._on_ground
+
+    @on_ground.setter
+    def on_ground(self, value: bool) -> None:
+        if self._pending_s:
+            self._integrate()
+        self._on_ground = value
+
     def set_truth(self, airframe: Airframe, config: PlantConfig) -> None:
         """Change the simulated hardware (airframe, model, wind); the state is kept."""
+        if getattr(self, "_pending_s", 0.0):
+            self._integrate()          # the time flown so far, on the old truth
         self.airframe = airframe
         self.config = config
         self.constants = constants_from_airframe(airframe)
@@ -138,7 +181,7 @@ class Plant:
         if len(state) != 12 or not all(math.isfinite(v) for v in state):
             raise ValueError("state must be 12 finite numbers")
         self.state = tuple(float(v) for v in state)
-        self.on_ground = on_ground
+        self._on_ground = on_ground
         if rotor_w is None:
             w = 0.0 if on_ground else math.sqrt(self.airframe.hover_w_sq)
             rotor_w = (w, w, w, w)
@@ -155,6 +198,8 @@ class Plant:
         if len(gains) != 4 or not all(0.0 <= g <= 1.0 for g in gains):
             raise ValueError("four motor gains in [0, 1]")
         if gains != self.motor_gain:
+            if self._pending_s:
+                self._integrate()      # the healthy motors flew until now
             self.motor_gain = HEALTHY if gains == HEALTHY else gains
             self._last_cmd = None
             self.revision += 1
@@ -169,7 +214,7 @@ class Plant:
     def crash(self, s: tuple, reason: str) -> None:
         """The vehicle hit the ground (state s at the contact): it lies on its side."""
         self.state = crashed_state(s)
-        self.on_ground = True
+        self._on_ground = True
         self.crashed = True
         self.crash_reason = reason
         self.rotor_w = (0.0, 0.0, 0.0, 0.0)
@@ -189,7 +234,7 @@ class Plant:
         not a reset (no revision bump, no checks); should this plant step alone next, it
         recomputes its rotor inputs from `rotor_w`."""
         self.state = state
-        self.on_ground = on_ground
+        self._on_ground = on_ground
         self.rotor_w = rotor_w
         self._last_cmd = None
 
@@ -220,6 +265,8 @@ class Plant:
         if cmd is not self._last_cmd or tau > 0.0:
             # Ideal motors reach a held command at once: recompute only when it changes
             # (the attitude loop runs at 400 Hz, the physics at 1 kHz).
+            if self._pending_s:
+                self._integrate()      # the held command's interval ends here
             lagged = tau > 0.0
             g = self.motor_gain
             flown = cmd if g is HEALTHY else tuple(q * k for q, k in zip(cmd, g))
@@ -228,19 +275,33 @@ class Plant:
             self.inputs = rotor_inputs(*self.rotor_w, c)
             self._last_cmd = cmd
         u = self.inputs
-        wind = self._wind(dt_s)
-        if self.on_ground:       # resting on the ground
+        if self._on_ground:      # resting on the ground (nothing pending: set at an integration)
             if stays_put(u[0], c.mass_kg * c.g):
                 return
-            self.on_ground = False
-        s = rk4_step(self._deriv, self.state, dt_s, u, c, wind, math)
+            self._on_ground = False
+        config = self.config
+        if config.merge_held_steps and tau <= 0.0 and config.turbulence_sigma_m_s <= 0.0:
+            pending = self._pending_s + dt_s
+            self._pending_s = pending
+            if pending >= MAX_MERGED_STEP_S - 1e-9:
+                self._integrate()
+            return
+        self._advance(self._state, dt_s, self._wind(dt_s))
+
+    def _integrate(self) -> None:
+        """The pending held-input time as one RK4 step (constant wind: no turbulence)."""
+        dt_s, self._pending_s = self._pending_s, 0.0
+        self._advance(self._state, dt_s, self.config.wind_xyz_m_s)
+
+    def _advance(self, state: tuple, dt_s: float, wind) -> None:
+        s = rk4_step(self._deriv, state, dt_s, self.inputs, self.constants, wind, math)
         if s[2] <= 0.0:          # at or below the ground (else ground_contact changes nothing)
             reason = self.crash_reason_at(s)
             if reason is not None:
                 self.crash(s, reason)
                 return
-            s, self.on_ground = _ground_contact(s)
-        self.state = s
+            s, self._on_ground = _ground_contact(s)
+        self._state = s
 
     def estimate(self) -> Estimate:
         """The true state as an Estimate (the sensors are ideal in this version)."""

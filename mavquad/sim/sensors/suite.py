@@ -36,6 +36,8 @@ class SensorSuite:
         self.mag = Mag(config, self._normal)
         self.units = {"imu": self.imu, "gps": self.gps, "baro": self.baro, "mag": self.mag}
         self.config = config
+        self._batt_truth = (None, None)      # the truth last read (NaN != NaN: read again)
+        self._batt_read = (math.nan, math.nan)
 
     def configure(self, config: SensorConfig) -> None:
         """New noise levels and rates (a SIM_* change); the models keep their state."""
@@ -49,10 +51,16 @@ class SensorSuite:
                           self.mag.read(t_us, s))
 
     def battery(self, volts: float, amps: float) -> tuple[float, float]:
-        """The battery monitor's readings of the true voltage and current (NaN stays NaN)."""
+        """The battery monitor's readings of the true voltage and current (NaN stays NaN).
+        A new reading when the truth changes (the pack model steps at 100 Hz: a monitor
+        reading at that rate), else the last one again."""
+        if volts == self._batt_truth[0] and amps == self._batt_truth[1]:
+            return self._batt_read
+        self._batt_truth = (volts, amps)
         c, n = self.config, self._normal.next
         if math.isfinite(volts) and c.batt_v_rnd > 0.0:
             volts += c.batt_v_rnd * n()
         if math.isfinite(amps) and c.batt_a_rnd > 0.0:
             amps += c.batt_a_rnd * n()
+        self._batt_read = (volts, amps)
         return volts, amps
