@@ -258,6 +258,16 @@ class Plant:
 
     def step(self, cmd: MotorCommand, dt_s: float) -> None:
         """Advance by dt_s with the motor command held."""
+        pending = self._pending_s
+        if pending and cmd is self._last_cmd:
+            # The common 1 kHz tick: the same command, in the air, a held interval open
+            # (time is pending only while merging is allowed, airborne and not crashed;
+            # whatever changes that integrates first and closes the interval).
+            pending += dt_s
+            self._pending_s = pending
+            if pending >= MAX_MERGED_STEP_S - 1e-9:
+                self._integrate()
+            return
         if self.crashed:         # on its side, propellers broken: nothing moves
             return
         c = self.constants

@@ -100,9 +100,14 @@ class Vehicle:
         self.t_us += self.period_us
 
     def step(self) -> None:
-        """One physics tick."""
-        self.control()
-        self.advance()
+        """One physics tick: control(), then advance() (written out: the 1 kHz path)."""
+        if self.t_us >= self._due_us:
+            self.control()
+        self.plant.step(self.motor_command, self.dt_s)
+        if self.battery is not None and self.t_us >= self._battery_due_us:
+            self.after_physics()
+        else:
+            self.t_us += self.period_us
 
 
 def cascade_params(preset: str = "tuned") -> ParamStore:
