@@ -407,3 +407,43 @@ def test_serial_device_going_away_quiets_the_link():
         link.send(_heartbeat())            # sending to a dead link is harmless
     finally:
         link.close()
+
+
+@pytest.mark.blackbox
+def test_packetised_udp_sends_a_poll_as_one_datagram_of_whole_messages():
+    """The ardupilot profile's UDP links pack a poll's messages into one datagram per peer
+    (ArduPilot SITL: AP_HAL_SITL/UARTDriver.cpp _timer_tick, mavlink_packetise), never over
+    MAX_PACKED_DATAGRAM bytes; unpacked (px4: mavlink_main.cpp send_finish) one each."""
+    from mavquad.transports.udp import MAX_PACKED_DATAGRAM
+    station = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    station.bind(("127.0.0.1", 0))
+    station.settimeout(1.0)
+    link = open_link(f"udpout:127.0.0.1:{station.getsockname()[1]}")
+    try:
+        texts = [mavlink.MAVLink_statustext_message(6, f"text {i:03d} {'x' * 40}".encode()) for i in range(40)]
+        link.packetise = True
+        for m in texts[:3]:
+            link.send(m)
+        link.flush()
+        data, _ = station.recvfrom(65535)
+        got = mavlink.MAVLink(None).parse_buffer(data)
+        assert [m.text[:8] for m in got] == ["text 000", "text 001", "text 002"]
+        for m in texts:                    # 40 x 61 bytes: more than one datagram holds
+            link.send(m)
+        link.flush()
+        sizes, names = [], []
+        parser = mavlink.MAVLink(None)
+        while len(names) < 40:
+            data, _ = station.recvfrom(65535)
+            sizes.append(len(data))
+            names += [m.text[:8] for m in parser.parse_buffer(data)]
+        assert names == [f"text {i:03d}" for i in range(40)]
+        assert len(sizes) == 2 and max(sizes) <= MAX_PACKED_DATAGRAM
+        link.packetise = False
+        link.send(texts[0])
+        link.send(texts[1])
+        assert len(mavlink.MAVLink(None).parse_buffer(station.recvfrom(65535)[0])) == 1
+        assert len(mavlink.MAVLink(None).parse_buffer(station.recvfrom(65535)[0])) == 1
+    finally:
+        link.close()
+        station.close()

@@ -118,6 +118,9 @@ def _take_off(c, alt_m: float = 5.0) -> bool:
 
 def _attitude_stamp(c):
     """(wall s, vehicle s) at the next ATTITUDE."""
+    # _drain_raw read datagrams behind pymavlink's back: what its parser still holds of an
+    # earlier datagram (the ardupilot profile packs several messages into one) is old
+    c.mav.buf, c.mav.buf_index = bytearray(), 0
     while True:
         m = c.recv_match(type="ATTITUDE", blocking=True, timeout=5)
         if m is None:

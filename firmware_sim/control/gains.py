@@ -121,8 +121,25 @@ def _axis_rate_hz(axis: str, params) -> float:
     return float(params[name]) if name in params else math.inf
 
 
+_GAIN_NAMES = tuple(f"{'PSC' if a in ('X', 'Y', 'Z') else 'ATC'}_{a}_{t}" for a in AXES for t in "PID")
+_RATE_NAMES = ("POS_RATE_HZ", "ATT_RATE_HZ", "CTRL_MIX_UNITY")
+
+
 def gain_inconsistency(params) -> str | None:
-    """Why the 18 gains cannot close a stable cascade, or None (see above)."""
+    """Why the 18 gains cannot close a stable cascade, or None (see above).  Asked with
+    every SYS_STATUS (its pre-arm bit): the answer is kept for the values it was computed
+    from (np.roots costs 20 us an axis)."""
+    key = (tuple(float(params[n]) for n in _GAIN_NAMES),
+           tuple(float(params[n]) if n in params else None for n in _RATE_NAMES))
+    if key != _last[0]:
+        _last[0], _last[1] = key, _gain_inconsistency(params)
+    return _last[1]
+
+
+_last: list = [None, None]          # (key, answer) of the last call
+
+
+def _gain_inconsistency(params) -> str | None:
     for axis in AXES:
         prefix = "PSC" if axis in ("X", "Y", "Z") else "ATC"
         kp, ki, kd = (float(params[f"{prefix}_{axis}_{t}"]) for t in "PID")

@@ -189,9 +189,13 @@ class VehicleAssembly:
         self.signing.on_change = self._save_signing
 
     def use_links(self, links) -> None:
-        """The vehicle's links share its signing state (one key, one replay table)."""
+        """The vehicle's links share its signing state (one key, one replay table); in the
+        ardupilot profile its UDP links pack the messages of a poll into one datagram per
+        peer, as ArduPilot SITL's do (mavquad/transports/udp.py)."""
         for link in links:
             link.use_signing(self.signing)
+            if hasattr(link, "packetise"):
+                link.packetise = self.profile == "ardupilot"
 
     def _save_signing(self) -> None:
         """Write the key and the timestamp now (OSError propagates)."""

@@ -57,6 +57,12 @@ def _bind_error(url: str, e: OSError) -> LinkError:
     return LinkError(f"{url}: {e.strerror or e}")
 
 
+# A packed datagram's size limit: an Ethernet MTU's UDP payload (1500 - 20 - 8), so that no
+# datagram is fragmented on a real network and MAVSDK's 2048-byte receive buffer
+# (udp_connection.cpp) holds every one.
+MAX_PACKED_DATAGRAM = 1472
+
+
 class _UdpLink(Link):
     def __init__(self, spec: LinkSpec, sysid: int, link_id: int = 0,
                  limits: LinkLimits = DEFAULT_LIMITS):
@@ -64,6 +70,13 @@ class _UdpLink(Link):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.setblocking(False)
         self._overflow_count = False
+        # Whole messages packed into one datagram per peer until flush(): ArduPilot SITL's
+        # UDP ports do it (AP_HAL_SITL/UARTDriver.cpp _timer_tick, mavlink_packetise: "keep
+        # as a single UDP packet"), PX4 sends a datagram per message (mavlink_main.cpp
+        # send_finish).  The host sets it for the ardupilot profile (Session.use_links).
+        self.packetise = False
+        self._packing: dict[Hashable, bytearray] = {}
+        self.datagrams_out = 0
         if sys.platform.startswith("linux"):
             try:
                 self.sock.setsockopt(socket.IPPROTO_IP, _IP_RECVERR, 1)
@@ -88,13 +101,35 @@ class _UdpLink(Link):
         self.sock.close()
 
     def _write(self, key: Hashable, data: bytes) -> None:
+        if self.packetise:
+            buf = self._packing.get(key)
+            if buf is None:
+                self._packing[key] = bytearray(data)
+                return
+            if len(buf) + len(data) <= MAX_PACKED_DATAGRAM:
+                buf += data
+                return
+            self._sendto(bytes(buf), key)        # full: it leaves, this one starts the next
+            self._packing[key] = bytearray(data)
+            return
+        self._sendto(data, key)
+
+    def _sendto(self, data: bytes, key: Hashable) -> None:
         try:
             self.sock.sendto(data, key)
             self.bytes_out += len(data)
+            self.datagrams_out += 1
         except OSError:
             # ENOBUFS/EAGAIN (full queue), ECONNREFUSED reported late, unreachable network:
             # a lost datagram, as on any radio link.
             self.bytes_dropped += len(data)
+
+    def flush(self) -> None:
+        """The packed messages, one datagram per peer (`packetise`)."""
+        if self._packing:
+            packing, self._packing = self._packing, {}
+            for key, buf in packing.items():
+                self._sendto(bytes(buf), key)
 
     def _drain_errors(self) -> list:
         """Addresses reported unreachable through the socket error queue (Linux)."""
