@@ -52,7 +52,7 @@ class Autopilot:
         self._params = params
         self._home = (float(home[0]), float(home[1]), float(home[2]))
         self._profile = profile
-        self._firmware = Firmware(params, origin=self._home)
+        self._firmware = Firmware(params, origin=self._home, gps_height_fallback=(profile == "px4"))
         # PX4 boots in Hold (with a position estimate: Commander's default nav_state; PX4 PR
         # 27641 made it COM_FLTMODE_BOOT, default Hold), ArduCopter in STABILIZE (INITIAL_MODE)
         self._commander = Commander(params, *self._home, firmware=self._firmware,

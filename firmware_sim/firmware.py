@@ -57,11 +57,14 @@ class FixedSetpoint:
 
 class Firmware:
     def __init__(self, params: ParamStore, setpoint_source: SetpointSource | None = None,
-                 origin: tuple[float, float, float] | None = None):
+                 origin: tuple[float, float, float] | None = None, gps_height_fallback: bool = True):
         """origin: the local frame's origin (the boot position) [deg, deg, m AMSL], which the
-        estimator needs to place GPS fixes; only samples with raw sensors use it."""
+        estimator needs to place GPS fixes; only samples with raw sensors use it.
+        gps_height_fallback: the estimator fuses the GPS height while the barometer has
+        failed (PX4's EKF2; ArduPilot's EKF3 does not: estimator.py)."""
         self.params = params
         self.origin = origin
+        self.gps_height_fallback = gps_height_fallback
         self.estimator: Estimator | None = None      # built at the first raw sample
         self.cascade = Cascade(params)
         self.setpoint_source = setpoint_source
@@ -118,7 +121,7 @@ class Firmware:
             if est is None:
                 if self.origin is None:
                     raise ValueError("raw sensor samples need the firmware's origin (Firmware(origin=...))")
-                est = self.estimator = Estimator(self.params, self.origin)
+                est = self.estimator = Estimator(self.params, self.origin, self.gps_height_fallback)
             sample = SensorSample(sample.t_us, est.update(raw, t_us), sample.on_ground,
                                   sample.battery_v, sample.battery_a, raw)
         self.last_sample = sample

@@ -106,8 +106,8 @@ def test_gps_lock_time_and_off():
     assert gps.read(1_000_000, hover_state()).fix_type == 3
     gps.fault = "off"
     assert gps.read(1_200_000, hover_state()) is None
-    with pytest.raises(ValueError, match="not modelled"):
-        gps.fault = "stuck"
+    gps.fault = "stuck"                     # modelled since issue 11 part 3 (faults.py)
+    assert gps.fault == "stuck"
     with pytest.raises(ValueError, match="unknown"):
         gps.fault = "broken"
 

@@ -31,6 +31,14 @@ by a STATUSTEXT and shows in the heartbeat mode.
   run without one -> the fallback of COM_POSCTL_NAVL: 0 Altitude with fresh stick input,
   else Land (mavquad has no RC: MANUAL_CONTROL counts as the sticks), 1 Land.  The text is
   mavquad's ("Position estimate lost: LAND"): PX4 reports it through its events interface.
+- Sensor texts (realistic sensors), what each autopilot says when the estimator sees a sensor
+  fail: ardupilot "GPS Glitch or Compass error" while the GPS is used and its fixes are
+  rejected, "Glitch cleared" after (ArduCopter/events.cpp gpsglitch_check, on EKF3's
+  gps_glitching); px4 "Baro #0 failed:  TIMEOUT!" / "STALE!" (emergency) when the
+  barometer stops or repeats itself (src/modules/sensors/vehicle_air_data/VehicleAirData.cpp
+  CheckFailover, the DataValidator's flags; PX4 reports the same for its other sensors,
+  mavquad for the barometer).  No failsafe follows from a barometer alone: EKF2 flies on
+  the GNSS height (EKF2_HGT_REF 1), ArduCopter's ekf_check looks at no height variance.
 - Manual input: STABILIZE in flight with no MANUAL_CONTROL for MAN_TIMEOUT s -> LAND (no
   mode would hold the throttle); the climb-rate and position modes centre the sticks and
   hold, announced once.
@@ -49,7 +57,7 @@ from firmware_sim.modes.context import ModeContext
 from firmware_sim.modes.guided import Guided
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
-SEV_CRITICAL, SEV_WARNING, SEV_INFO = 2, 4, 6
+SEV_EMERGENCY, SEV_CRITICAL, SEV_WARNING, SEV_INFO = 0, 2, 4, 6
 GCS_ACTION_MODES = {1: "RTL", 2: "RTL", 3: "RTL", 4: "RTL", 5: "LAND"}
 # PX4's COM_OBL_RC_ACT: 0 Position, 1 Altitude, 2 Manual, 3 Return, 4 Land, 5 Hold
 OFFBOARD_ACTION_MODES = {0: "LOITER", 1: "ALT_HOLD", 2: "STABILIZE", 3: "RTL", 4: "LAND", 5: "BRAKE"}
@@ -110,6 +118,8 @@ class Failsafes:
         self._ekf_bad_since: int | None = None
         self._ekf_good_since: int | None = None
         self.ekf_failsafe = False
+        self._glitch_told = False
+        self._baro_told = ""
 
     def armed(self) -> None:
         """At arming: no failsafe, the battery latch and the estimator failsafe released."""
@@ -223,6 +233,7 @@ class Failsafes:
         est = self._estimator_status(self.ctx.t_us) if self._estimator_status else None
         if est is None:
             return
+        self._sensor_texts(est)
         if self.profile == "px4":
             self._px4_position(est)
             return
@@ -260,6 +271,20 @@ class Failsafes:
             return                                   # lands already (without GPS now)
         mode = "ALT_HOLD" if action == 2 else "LAND"
         self._take_over("ekf", mode, f"EKF Failsafe: changed to {mode} Mode")
+
+    def _sensor_texts(self, est) -> None:
+        ctx = self.ctx
+        if self.profile == "px4":
+            fault = est.baro_fault
+            if fault != self._baro_told:
+                self._baro_told = fault
+                if fault:
+                    ctx.message(SEV_EMERGENCY, f"Baro #0 failed:  {fault}!")
+            return
+        glitching = est.gps_glitching
+        if glitching != self._glitch_told:
+            self._glitch_told = glitching
+            ctx.message(SEV_CRITICAL, "GPS Glitch or Compass error" if glitching else "Glitch cleared")
 
     def _px4_position(self, est) -> None:
         ctx = self.ctx

@@ -19,6 +19,28 @@ Life cycle, in vehicle time:
 - without an accepted GPS fusion for EST_NOAID_TOUT (a GPS loss), position and velocity
   are no longer valid and the position is held again; the next usable fix resets it.
 - the barometer is fused whenever it reports (the height reference, as EK3_SRC1_POSZ = 1).
+
+What it does about a failing sensor (issue 11 part 3: mavquad/sim/sensors/faults.py makes
+them fail):
+- every innovation is gated at 5 sigma (navigation.py): a GPS or barometer jump is
+  rejected, its test ratio shows (EKF_STATUS_REPORT / ESTIMATOR_STATUS), and while the
+  GPS is used with its last fix rejected the status says `gps_glitching` (EKF3's flag of
+  that name, which ArduCopter announces: firmware_sim/commander/failsafes.py);
+- a fix that does not follow from the one before (moved more than max(GPS_JUMP_M, 10
+  h_acc) beyond what their velocities explain) fails the GPS checks: the GPS is not used
+  again until its fixes agree for EST_GPS_CHECK s (garbage never does);
+- a measurement rejected for RESET_S while the rest agrees is believed: the horizontal
+  position (velocity still fused) or the height is reset to it (EKF2's reset_timeout_max,
+  7 s; EKF3 waits 10 s, gpsRetryTimeNoTAS_ms / hgtRetryTimeMode0_ms), so a GPS that is
+  consistently wrong moves the estimate after 7 s, as on the real ones;
+- the barometer is failed after STALE_US without a new sample (TIMEOUT) or after
+  BARO_STALE_COUNT samples of exactly the same pressure (STALE: a real sensor's noise never
+  repeats; PX4's DataValidator, VALUE_EQUAL_COUNT_DEFAULT 100).  With
+  `gps_height_fallback` (the px4 profile: EKF2_HGT_REF is GNSS by default, and EKF2 keeps
+  the GNSS height when the baro fails) the GPS height is fused while the baro is failed;
+  without (the ardupilot profile: EKF3 with EK3_SRC1_POSZ = 1 falls back *to* the baro,
+  never from it, AP_NavEKF3_PosVelFusion.cpp selectHeightForFusion) the height is dead
+  reckoned on the accelerometer and the GPS vertical velocity, and a stuck baro is fused.
 """
 from __future__ import annotations
 
@@ -42,13 +64,19 @@ GPS_STALE_US = 1_000_000
 MIN_SATS, MAX_HDOP = 6, 2.5    # EKF3 calcGpsGoodToAlign
 TILT_BASELINE_FIXES = 5        # GPS tilt reference: velocity change over 5 fixes (1 s at 5 Hz)
 STILL_RAD_S = 0.05             # gyro calibration: every reading within this of zero (3 deg/s)
+GPS_JUMP_M = 5.0               # a fix this far (or 10 h_acc) from where the last one said
+GPS_JUMP_MAX_GAP_US = 2_000_000  # fixes further apart are not compared
+RESET_S = 7.0                  # a measurement rejected this long is believed (EKF2 reset_timeout_max)
+BARO_STALE_COUNT = 100         # identical pressures in a row: STALE (PX4 DataValidator)
 _NAN_ESTIMATE = Estimate(*([NAN] * 12))
 
 
 class Estimator:
-    def __init__(self, params, origin: tuple[float, float, float]):
+    def __init__(self, params, origin: tuple[float, float, float], gps_height_fallback: bool = True):
         """params: a store with ESTIMATOR_PARAMS (added if missing); origin: the local
-        frame's origin (the boot position) [deg, deg, m AMSL]."""
+        frame's origin (the boot position) [deg, deg, m AMSL]; gps_height_fallback: fuse
+        the GPS height while the barometer has failed (PX4 EKF2; ArduPilot EKF3 does not)."""
+        self.gps_height_fallback = gps_height_fallback
         missing = [d for d in ESTIMATOR_PARAMS if d.name not in params]
         if missing:
             params.add(missing)
@@ -74,6 +102,13 @@ class Estimator:
         self._tilt_corr_us = -10 ** 12
         self._gps_track: deque = deque(maxlen=TILT_BASELINE_FIXES + 1)
         self._gyro_sum = [0.0, 0.0, 0.0, 0]     # boot gyro calibration: sums, count
+        self._gps_prev = None                   # (t_us, pos, vel) of the last fix, for the jump check
+        self._gps_glitching = False
+        self._pos_rejected_since: int | None = None
+        self._hgt_rejected_since: int | None = None
+        self._baro_last_pa = math.nan
+        self._baro_same = 0
+        self.resets = 0
         self._weights = ()
         self._status_key = None
         self._status = NOT_STARTED
@@ -172,7 +207,16 @@ class Estimator:
         if b is None or b.seq == self._baro_seq:
             return
         self._baro_seq, self._baro_rx_us = b.seq, t_us
-        z = atmosphere.altitude_m(b.pressure_pa) - self.origin[2]
+        pa = b.pressure_pa
+        if pa == self._baro_last_pa:
+            self._baro_same += 1
+        else:
+            self._baro_last_pa, self._baro_same = pa, 0
+        if self._baro_same >= BARO_STALE_COUNT and self.gps_height_fallback:
+            return                              # failed STALE: the GPS height stands in
+        if not 1.0 <= pa <= 1.2e6:
+            return                              # not a pressure (below any sensor's range)
+        z = atmosphere.altitude_m(pa) - self.origin[2]
         nav = self.nav
         nav.predict_covariance(t_us, *self._q())
         r = self.params["EST_BARO_NSE"] ** 2
@@ -180,6 +224,25 @@ class Estimator:
         self.hgt_ratio = math.sqrt(ratio)
         if ratio <= 1.0:
             self._baro_fused_us = t_us
+            self._hgt_rejected_since = None
+        elif self._hgt_rejected_since is None:
+            self._hgt_rejected_since = t_us
+        elif t_us - self._hgt_rejected_since >= RESET_S * 1e6:
+            nav.reset_vertical_position(z, r)   # believed at last (EKF3 ResetHeight)
+            self._hgt_rejected_since = None
+            self._baro_fused_us = t_us
+            self.resets += 1
+
+    def baro_fault(self, t_us: int) -> str:
+        """"" while the barometer is healthy, "TIMEOUT" (no new sample for STALE_US) or
+        "STALE" (BARO_STALE_COUNT identical pressures in a row)."""
+        if t_us - self._baro_rx_us > STALE_US:
+            return "TIMEOUT"
+        return "STALE" if self.gps_height_fallback and self._baro_same >= BARO_STALE_COUNT else ""
+
+    def _gps_height(self, t_us: int) -> bool:
+        """The GPS height is fused: the fallback is on and the barometer failed."""
+        return self.gps_height_fallback and self.baro_fault(t_us) != ""
 
     def _fuse_gps(self, raw: RawSensors, t_us: int) -> None:
         fix = raw.gps
@@ -189,15 +252,26 @@ class Estimator:
         p = self.params
         self._gps_3d = fix.fix_type >= 3 and math.isfinite(fix.lat_deg)
         good = self._gps_3d and fix.satellites >= MIN_SATS and fix.hdop <= MAX_HDOP
+        if good:
+            n, e, d = frames.ned_from_global(fix.lat_deg, fix.lon_deg, fix.alt_m, *self.origin)
+            pos = frames.paper_from_ned(n, e, d)
+            vel = frames.paper_from_ned(fix.vn_m_s, fix.ve_m_s, fix.vd_m_s)
+            prev, self._gps_prev = self._gps_prev, (t_us, pos, vel)
+            if prev is not None and t_us - prev[0] <= GPS_JUMP_MAX_GAP_US:
+                # the jump check: where the last fix and the two velocities put this one
+                h = 0.5 * (t_us - prev[0]) * 1e-6
+                p0, v0 = prev[1], prev[2]
+                ex, ey, ez = (pos[i] - p0[i] - h * (vel[i] + v0[i]) for i in range(3))
+                limit = max(GPS_JUMP_M, 10.0 * fix.h_acc_m) if math.isfinite(fix.h_acc_m) else GPS_JUMP_M
+                good = ex * ex + ey * ey + ez * ez <= limit * limit
         if not good:
             self._gps_good_since = None
             self._gps_track.clear()
+            if self._fusing:
+                self._gps_glitching = True
             return
         if self._gps_good_since is None:
             self._gps_good_since = t_us
-        n, e, d = frames.ned_from_global(fix.lat_deg, fix.lon_deg, fix.alt_m, *self.origin)
-        pos = frames.paper_from_ned(n, e, d)
-        vel = frames.paper_from_ned(fix.vn_m_s, fix.ve_m_s, fix.vd_m_s)
         nav = self.nav
         delay_s = p["EST_GPS_DELAY"] * 1e-3
         past = nav.past(t_us - int(delay_s * 1e6))
@@ -211,21 +285,40 @@ class Estimator:
                                  (vel[0], vel[1]), sp * sp, sv * sv)
             self._fusing = True
             self._gps_fused_us = t_us
+            self._gps_glitching = False
+            self._pos_rejected_since = None
             return
         nav.predict_covariance(t_us, *self._q())
         r_p, r_v = sp * sp, sv * sv
         rp = nav.fuse((0, 1), 0, (pos[0] - past[1], pos[1] - past[2]), r_p, nav.P_h)
         rv = nav.fuse((0, 1), 1, (vel[0] - past[4], vel[1] - past[5]), r_v, nav.P_h)
         rvz = nav.fuse((2,), 1, (vel[2] - past[6],), r_v, nav.P_v)
-        if raw.baro is None:         # the GPS is the height reference only without a baro
+        if self._gps_height(t_us):   # the GPS stands in for a failed barometer (EKF2)
             rz = nav.fuse((2,), 0, (pos[2] - past[3],), (1.5 * sp) ** 2, nav.P_v)
             self.hgt_ratio = math.sqrt(rz)
             if rz <= 1.0:
                 self._baro_fused_us = t_us
+            elif t_us - self._baro_fused_us >= RESET_S * 1e6:
+                nav.reset_vertical_position(pos[2] + vel[2] * delay_s, (1.5 * sp) ** 2)
+                self._baro_fused_us = t_us
+                self.resets += 1
         self.pos_ratio = math.sqrt(rp)
         self.vel_ratio = math.sqrt(max(rv, rvz))
+        self._gps_glitching = rp > 1.0 or rv > 1.0
         if rp <= 1.0 or rv <= 1.0:
             self._gps_fused_us = t_us
+        if rp <= 1.0:
+            self._pos_rejected_since = None
+        elif self._pos_rejected_since is None:
+            self._pos_rejected_since = t_us
+        elif rv <= 1.0 and t_us - self._pos_rejected_since >= RESET_S * 1e6:
+            # the velocity agrees, the position has not for RESET_S: believe it (EKF2's
+            # resetHorizontalPositionToGnss, EKF3's ResetPosition after gpsRetryTime)
+            nav.reset_horizontal((pos[0] + vel[0] * delay_s, pos[1] + vel[1] * delay_s),
+                                 (nav.x[0][1], nav.x[1][1]), r_p, nav.P_h.P[1][1])
+            self._pos_rejected_since = None
+            self._gps_glitching = False
+            self.resets += 1
 
     def _track_tilt(self, t_us: int, vel, past, w_acc: float) -> None:
         """The tilt reference in flight (ArduPilot AP_AHRS_DCM drift_correction's GPS
@@ -289,6 +382,8 @@ class Estimator:
         grow = qa * dt ** 3 / 3.0 + 2.0 * dt * nav.P_h.P[0][1] + dt * dt * nav.P_h.P[1][1]
         h_acc = math.sqrt(max(0.0, nav.P_h.P[0][0] + grow))
         v_acc = math.sqrt(max(0.0, nav.P_v.P[0][0]))
+        baro_fault = self.baro_fault(t_us)
+        hgt_source = "baro" if not baro_fault else ("gps" if self.gps_height_fallback and fusing else "")
         return EstimatorStatus(
             aligned=self.att.aligned, attitude_ok=attitude_ok,
             velocity_horiz_ok=attitude_ok and fusing, velocity_vert_ok=attitude_ok and height,
@@ -298,5 +393,6 @@ class Estimator:
             mag_ratio=min(self.att.mag_ratio, 10.0),
             pos_horiz_accuracy_m=h_acc, pos_vert_accuracy_m=v_acc,
             gyro_ok=gyro_ok, accel_ok=accel_ok,
-            mag_ok=t_us - self._mag_rx_us <= STALE_US, baro_ok=t_us - self._baro_rx_us <= STALE_US,
-            gps_ok=gps_fresh and fusing)
+            mag_ok=t_us - self._mag_rx_us <= STALE_US, baro_ok=baro_fault == "",
+            gps_ok=gps_fresh and fusing, gps_glitching=fusing and self._gps_glitching,
+            baro_fault=baro_fault, hgt_source=hgt_source, resets=self.resets)

@@ -160,6 +160,15 @@ class Navigation:
             lag[1] += K[1] * inn
         return ratio
 
+    def reset_vertical_position(self, z: float, p_var: float) -> None:
+        """Jump the height to a measurement (one rejected for too long, as EKF3's
+        ResetHeight after hgtRetryTime): the velocity and the bias are kept; the height's
+        covariance starts again from the measurement's."""
+        self.x[2][0] = z
+        self.lag[2][0] = 0.0
+        P = self.P_v.P
+        self.P_v.P = [[p_var, 0.0, 0.0], [0.0, P[1][1], P[1][2]], [0.0, P[2][1], P[2][2]]]
+
     def reset_horizontal(self, pos_xy, vel_xy, p_var: float, v_var: float) -> None:
         """Jump to a measurement (the first fix, or one after a long loss): the covariance
         starts again from the measurement's; the accelerometer bias is kept."""

@@ -24,6 +24,11 @@ class EstimatorStatus(NamedTuple):
     mag_ok: bool
     baro_ok: bool
     gps_ok: bool                # fresh 3D fix and used by the estimator
+    gps_glitching: bool = False # using the GPS and its last fix rejected (EKF3's gps_glitching)
+    baro_fault: str = ""        # "" healthy, "TIMEOUT" no new sample, "STALE" the same value
+                                # over and over (PX4's DataValidator flags)
+    hgt_source: str = "baro"    # what the height is fused from: "baro", "gps", "" nothing
+    resets: int = 0             # position / height resets to a measurement so far
 
 
 NOT_STARTED = EstimatorStatus(False, False, False, False, False, False, False, True,

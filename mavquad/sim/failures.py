@@ -8,11 +8,21 @@
   mavlink_receiver.cpp does, and calls `inject`), with what PX4 SITL's handlers accept:
   motors (FailureInjector.cpp: OK and OFF, instance 0 = all, 1..4 one motor), the battery
   (BatterySimulator.cpp: OFF forces the empty voltage, OK restores; instance 0 only).
-  Each handled unit is ACCEPTED or UNSUPPORTED as there.  The sensors (SimulatorMavlink.cpp
-  check_failure_injections: gyro, accel, mag, baro, gps with OFF and OK, instance 0 = all;
-  PX4 also takes STUCK / WRONG / DRIFT for some, which mavquad's sensor models do not model
-  yet: UNSUPPORTED with that reason) act on the realistic sensor suite's fault fields
+  Each handled unit is ACCEPTED or UNSUPPORTED as there.  The sensors: gyro, accel, mag,
+  baro and gps take every FAILURE_TYPE (ok, off, stuck, garbage, wrong, slow, delayed,
+  intermittent: mavquad/sim/sensors/faults.py says what each does), instance 0 (all) or 1
+  (mavquad has one of each), on the realistic sensor suite's fault fields
   (`sensor_suite()`); with ideal sensors there is no sensor to fail: UNSUPPORTED, saying so.
+  PX4 SITL models fewer (src/modules/simulation/failure_injection/failureInjection.cpp,
+  SimulatorMavlink.cpp check_failure_injections: gyro, accel, mag and baro ok / off /
+  stuck, gps ok / off / stuck / wrong / drift) and answers UNSUPPORTED for the rest; mavquad
+  models more (docs/SAFETY.md says which).  One fault per unit at a time: a new type
+  replaces the last (PX4's GPS flags add up: stuck and wrong at once), ok clears it, as
+  PX4's OK clears every flag of the unit.  Injections are accepted disarmed too, as PX4's
+  handlers are (no arming check in them).
+  FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL stays UNSUPPORTED: no PX4 module handles it (the
+  mavlink module and the simulators checked; PX4 answers nothing), and a link that stops
+  would swallow the OK that undoes it.
 
 A failure shows where it would on the real vehicle: in the plant (a dead motor's thrust is
 gone, the mixer saturates and the vehicle yaws and falls as it would) and the battery
@@ -98,6 +108,8 @@ class Failures:
             return self._battery(kind, instance)
         if unit in SENSOR_UNITS:
             return self._sensor(unit, name, kind, instance)
+        if unit == mavlink.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL:
+            return UNSUPPORTED, "failure injection: mavlink_signal: not handled (PX4 has no handler either)"
         return UNSUPPORTED, f"failure injection: {name} is not simulated"
 
     def _sensor(self, unit: int, name: str, kind: str, instance: int) -> tuple[int, str | None]:
@@ -107,8 +119,6 @@ class Failures:
         model_name, attr, count = SENSOR_UNITS[unit]
         if not 0 <= instance <= count:
             return UNSUPPORTED, f"failure injection: {name} {instance} does not exist (1..{count}, 0 all)"
-        if kind not in ("ok", "off"):
-            return UNSUPPORTED, f"failure injection: {name} {kind} not modelled (ok, off)"
         setattr(suite.units[model_name], attr, kind)
         return ACCEPTED, None
 
@@ -135,3 +145,7 @@ class Failures:
         self.injected_off = [False] * N_MOTORS
         self.battery.forced_empty = False
         self.apply_motors()
+        suite = self.sensor_suite() if self.sensor_suite is not None else None
+        if suite is not None:
+            for model_name, attr, _ in SENSOR_UNITS.values():
+                setattr(suite.units[model_name], attr, "ok")

@@ -4,10 +4,10 @@ Draws come from one numpy Generator per sensor suite, taken a block at a time as
 floats (numpy per call costs more than the model's arithmetic), so a seed gives the same
 readings whatever the host's rates.
 
-Each model has a `fault` (the hook for failure injection, issue 11 part 3): "ok" and "off"
-(the sensor sends nothing) are wired; the other PX4 failure types
-(MAV_CMD_INJECT_FAILURE's FAILURE_TYPE: stuck, garbage, wrong, slow, delayed,
-intermittent) are known names that are refused until a model implements them.
+Each model has a `fault` (the hook for failure injection, issue 11 part 3): "off" (the
+sensor sends nothing) is the model's own; the other MAV_CMD_INJECT_FAILURE types (stuck,
+garbage, wrong, slow, delayed, intermittent) act on the model's readings in faults.py,
+told of a change through the model's `_fault_listener` (the suite sets it).
 """
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-FAULTS_WIRED = ("ok", "off")
+FAULTS_WIRED = ("ok", "off", "stuck", "garbage", "wrong", "slow", "delayed", "intermittent")
 FAULTS_KNOWN = ("ok", "off", "stuck", "garbage", "wrong", "slow", "delayed", "intermittent")
 _BLOCK = 4096
 
@@ -65,7 +65,11 @@ class FaultField:
         self._name = name
 
     def __set__(self, obj, value):
-        obj.__dict__[self._name] = check_fault(value)
+        d = obj.__dict__
+        d[self._name] = check_fault(value)
+        listener = d.get("_fault_listener")
+        if listener is not None:
+            listener(obj, self._name, value)
 
 
 def body_from_ground(phi: float, theta: float, psi: float, v) -> tuple[float, float, float]:

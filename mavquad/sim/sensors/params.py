@@ -38,6 +38,10 @@ SENSOR_PARAMS: list[ParamDef] = [
     ParamDef("SIM_GYR_BIAS_RW", F, 0.002, "deg/s/s^0.5", 0.0, 1.0, "gyro bias random walk"),
     ParamDef("SIM_GYR1_SCALE", F, 0.0, "", -0.2, 0.2, "gyro scale factor error (reading = (1 + s) rate)"),
     ParamDef("SIM_GYR_MAX", F, 2000.0, "deg/s", 50.0, 5000.0, "gyro range (saturation)"),
+    ParamDef("SIM_GYR1_BIAS_X", F, 0.0, "rad/s", -1.0, 1.0,
+             "fixed gyro bias, forward (ArduPilot SITL's SIM_GYR1_BIAS, in rad/s as there)"),
+    ParamDef("SIM_GYR1_BIAS_Y", F, 0.0, "rad/s", -1.0, 1.0, "fixed gyro bias, right"),
+    ParamDef("SIM_GYR1_BIAS_Z", F, 0.0, "rad/s", -1.0, 1.0, "fixed gyro bias, down"),
     ParamDef("SIM_ACC1_RND", F, 0.05, "m/s/s", 0.0, 10.0,
              "accelerometer white noise per sample at the physics rate"),
     ParamDef("SIM_ACC1_BIAS_X", F, 0.0, "m/s/s", -5.0, 5.0, "accelerometer bias, forward"),
@@ -58,15 +62,22 @@ SENSOR_PARAMS: list[ParamDef] = [
              "position noise per axis, 1-sigma horizontal (vertical 1.5x); ArduPilot's moves "
              "the altitude only"),
     ParamDef("SIM_GPS_VEL_RND", F, 0.1, "m/s", 0.0, 10.0, "velocity noise per axis, 1-sigma"),
+    ParamDef("SIM_GPS_GLITCH_X", F, 0.0, "deg", -1.0, 1.0,
+             "added to the fix's latitude (ArduPilot SITL's; 0.0001 deg is 11 m north)"),
+    ParamDef("SIM_GPS_GLITCH_Y", F, 0.0, "deg", -1.0, 1.0, "added to the fix's longitude"),
+    ParamDef("SIM_GPS_GLITCH_Z", F, 0.0, "m", -1000.0, 1000.0, "added to the fix's altitude"),
     # barometer (SIM_Baro.cpp: SIM_BARO_RND, SIM_BARO_DRIFT, SIM_BARO_DISABLE)
     ParamDef("SIM_BARO_DISABLE", I, 0, "", 0, 1, "1: the barometer sends nothing (the sensor's fault 'off')"),
     ParamDef("SIM_BARO_RND", F, 0.2, "m", 0.0, 20.0, "barometer altitude noise, 1-sigma per sample (50 Hz)"),
     ParamDef("SIM_BARO_DRIFT", F, 0.0, "m/s", -1.0, 1.0, "barometer altitude drift rate"),
+    ParamDef("SIM_BARO_GLITCH", F, 0.0, "m", -1000.0, 1000.0,
+             "added to the barometer's altitude (ArduPilot SITL's SIM_Baro.cpp)"),
     # magnetometer (SITL.cpp var_mag)
     ParamDef("SIM_MAG_RND", F, 3.0, "mGauss", 0.0, 500.0, "magnetometer noise, 1-sigma per axis per sample (100 Hz)"),
     ParamDef("SIM_MAG1_OFS_X", F, 0.0, "mGauss", -500.0, 500.0, "magnetometer offset, forward (not compensated)"),
     ParamDef("SIM_MAG1_OFS_Y", F, 0.0, "mGauss", -500.0, 500.0, "magnetometer offset, right"),
     ParamDef("SIM_MAG1_OFS_Z", F, 0.0, "mGauss", -500.0, 500.0, "magnetometer offset, down"),
+    ParamDef("SIM_MAG1_FAIL", I, 0, "", 0, 1, "1: the compass sends nothing (ArduPilot SITL's; the fault 'off')"),
     ParamDef("SIM_MAG_DEC", F, ZURICH_DEC_DEG, "deg", -180.0, 180.0, "Earth field declination at home (east +)"),
     ParamDef("SIM_MAG_INC", F, ZURICH_INC_DEG, "deg", -90.0, 90.0, "Earth field inclination at home (down +)"),
     ParamDef("SIM_MAG_INT", F, ZURICH_INT_GAUSS, "gauss", 0.1, 1.0, "Earth field intensity at home"),
@@ -85,6 +96,7 @@ class SensorConfig:
     gyro_bias_rw: float = math.radians(0.002)      # rad/s per sqrt(s)
     gyro_scale: float = 0.0
     gyro_max_rad_s: float = math.radians(2000.0)
+    gyro_bias_frd_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
     acc_rnd_m_s2: float = 0.05
     acc_bias_frd_m_s2: tuple[float, float, float] = (0.0, 0.0, 0.0)
     acc_bias_sd_m_s2: float = 0.02
@@ -98,9 +110,12 @@ class SensorConfig:
     gps_lock_time_s: float = 0.0
     gps_noise_m: float = 0.3
     gps_vel_noise_m_s: float = 0.1
+    gps_glitch: tuple[float, float, float] = (0.0, 0.0, 0.0)     # deg lat, deg lon, m
     baro_disable: bool = False
     baro_rnd_m: float = 0.2
     baro_drift_m_s: float = 0.0
+    baro_glitch_m: float = 0.0
+    mag_fail: bool = False
     mag_rnd_gauss: float = 0.003
     mag_ofs_frd_gauss: tuple[float, float, float] = (0.0, 0.0, 0.0)
     mag_dec_rad: float = math.radians(ZURICH_DEC_DEG)
@@ -129,6 +144,7 @@ def sensor_config_from_params(p, physics_hz: float = 1000.0) -> SensorConfig:
         gyro_rnd_rad_s=r(p["SIM_GYR1_RND"]), gyro_bias_sd_rad_s=r(p["SIM_GYR_BIAS_SD"]),
         gyro_bias_rw=r(p["SIM_GYR_BIAS_RW"]), gyro_scale=p["SIM_GYR1_SCALE"],
         gyro_max_rad_s=r(p["SIM_GYR_MAX"]),
+        gyro_bias_frd_rad_s=(p["SIM_GYR1_BIAS_X"], p["SIM_GYR1_BIAS_Y"], p["SIM_GYR1_BIAS_Z"]),
         acc_rnd_m_s2=p["SIM_ACC1_RND"],
         acc_bias_frd_m_s2=(p["SIM_ACC1_BIAS_X"], p["SIM_ACC1_BIAS_Y"], p["SIM_ACC1_BIAS_Z"]),
         acc_bias_sd_m_s2=p["SIM_ACC_BIAS_SD"], acc_bias_rw=p["SIM_ACC_BIAS_RW"],
@@ -137,8 +153,10 @@ def sensor_config_from_params(p, physics_hz: float = 1000.0) -> SensorConfig:
         gps_lag_s=p["SIM_GPS_LAG_MS"] / 1000.0, gps_numsats=int(p["SIM_GPS_NUMSATS"]),
         gps_lock_time_s=p["SIM_GPS_LOCKTIME"], gps_noise_m=p["SIM_GPS_NOISE"],
         gps_vel_noise_m_s=p["SIM_GPS_VEL_RND"],
+        gps_glitch=(p["SIM_GPS_GLITCH_X"], p["SIM_GPS_GLITCH_Y"], p["SIM_GPS_GLITCH_Z"]),
         baro_disable=bool(p["SIM_BARO_DISABLE"]), baro_rnd_m=p["SIM_BARO_RND"],
-        baro_drift_m_s=p["SIM_BARO_DRIFT"],
+        baro_drift_m_s=p["SIM_BARO_DRIFT"], baro_glitch_m=p["SIM_BARO_GLITCH"],
+        mag_fail=bool(p["SIM_MAG1_FAIL"]),
         mag_rnd_gauss=p["SIM_MAG_RND"] / 1000.0,
         mag_ofs_frd_gauss=(p["SIM_MAG1_OFS_X"] / 1000.0, p["SIM_MAG1_OFS_Y"] / 1000.0,
                            p["SIM_MAG1_OFS_Z"] / 1000.0),

@@ -5,7 +5,8 @@ the latest GPS fix, baro and mag readings), and `battery(volts, amps)` -> the ba
 monitor's noisy readings.  `units` names each sensor model for fault injection
 (`suite.units["gps"].fault = "off"`; the IMU's two halves are `gyro_fault` /
 `accel_fault` on units["imu"]).  One numpy Generator, seeded from the run's seed, draws
-every number, so a seed gives the same readings on every run.
+every number, so a seed gives the same readings on every run.  Faults other than "off" and
+the SIM_* glitches act on the readings in faults.py (`self.faults`), only while one is set.
 """
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import numpy as np
 from firmware_sim.types import RawSensors
 
 from mavquad.sim.sensors.baro import Baro
+from mavquad.sim.sensors.faults import UNIT_FIELDS, SensorFaults
 from mavquad.sim.sensors.gps import Gps
 from mavquad.sim.sensors.imu import Imu
 from mavquad.sim.sensors.mag import Mag
@@ -36,17 +38,29 @@ class SensorSuite:
         self.mag = Mag(config, self._normal)
         self.units = {"imu": self.imu, "gps": self.gps, "baro": self.baro, "mag": self.mag}
         self.config = config
+        self.faults = SensorFaults(seed)
+        self.faults.configure(config)
+        self._unit_of = {(model, attr): unit for unit, (model, attr) in UNIT_FIELDS.items()}
+        for model in self.units.values():
+            model._fault_listener = self._fault_changed
+
+    def _fault_changed(self, model, attr: str, kind: str) -> None:
+        name = next(k for k, v in self.units.items() if v is model)
+        self.faults.set_fault(self._unit_of[(name, attr)], kind)
 
     def configure(self, config: SensorConfig) -> None:
         """New noise levels and rates (a SIM_* change); the models keep their state."""
         self.config = config
         for unit in self.units.values():
             unit.config = config
+        self.faults.configure(config)
 
     def read(self, t_us: int, plant) -> RawSensors:
         s = plant.state
-        return RawSensors(self.imu.read(t_us, s), self.gps.read(t_us, s), self.baro.read(t_us, s),
-                          self.mag.read(t_us, s))
+        raw = RawSensors(self.imu.read(t_us, s), self.gps.read(t_us, s), self.baro.read(t_us, s),
+                         self.mag.read(t_us, s))
+        faults = self.faults
+        return faults.apply(t_us, raw) if faults.active else raw
 
     def battery(self, volts: float, amps: float) -> tuple[float, float]:
         """The battery monitor's readings of the true voltage and current (NaN stays NaN)."""
