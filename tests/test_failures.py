@@ -430,7 +430,7 @@ def test_sensor_injections_need_realistic_sensors_and_an_existing_instance():
     c = mavquad.connect(profile="px4", sensors="realistic", params={"SYS_FAILURE_EN": 1})
     c.wait_heartbeat(timeout=2)
     result, texts = _inject_answer(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_STUCK, 0)
-    assert result == L.MAV_RESULT_ACCEPTED and texts == [], texts    # modelled (faults.py)
+    assert result == L.MAV_RESULT_ACCEPTED and texts == [""], texts    # modelled (faults.py)
     for unit, model, attr in ((L.FAILURE_UNIT_SENSOR_BARO, "baro", "fault"),
                               (L.FAILURE_UNIT_SENSOR_MAG, "mag", "fault"),
                               (L.FAILURE_UNIT_SENSOR_GYRO, "imu", "gyro_fault"),

@@ -29,7 +29,10 @@ them fail):
 - a fix that does not follow from the one before (moved more than max(GPS_JUMP_M, 10
   h_acc) beyond what their velocities explain) fails the GPS checks: the GPS is not used
   again until its fixes agree for EST_GPS_CHECK s (garbage never does);
-- a measurement rejected for RESET_S while the rest agrees is believed: the horizontal
+- a measurement rejected for RESET_S while the rest agrees, and agreeing with itself
+  (each rejected innovation within 5 sigma of the one before: consistently wrong, or the
+  estimate drifting off a good measurement, not garbage),
+  is believed: the horizontal
   position (velocity still fused) or the height is reset to it (EKF2's reset_timeout_max,
   7 s; EKF3 waits 10 s, gpsRetryTimeNoTAS_ms / hgtRetryTimeMode0_ms), so a GPS that is
   consistently wrong moves the estimate after 7 s, as on the real ones;
@@ -106,6 +109,8 @@ class Estimator:
         self._gps_glitching = False
         self._pos_rejected_since: int | None = None
         self._hgt_rejected_since: int | None = None
+        self._pos_inn0 = (0.0, 0.0)
+        self._hgt_inn0 = 0.0
         self._baro_last_pa = math.nan
         self._baro_same = 0
         self.resets = 0
@@ -133,7 +138,10 @@ class Estimator:
             self._mag_seq, self._mag_rx_us = mag.seq, t_us
             new_mag = (mag.x_gauss, mag.y_gauss, mag.z_gauss)
         if not (gyro_ok and accel_ok):
-            return self.estimate         # nothing to propagate with: the last solution stands
+            b = raw.baro                 # nothing to propagate with: the last solution stands;
+            if b is not None and b.seq != self._baro_seq:
+                self._baro_rx_us = t_us  # the barometer still reports (it has not failed)
+            return self.estimate
         if not self.att.aligned:
             self._align(raw, new_mag, t_us)
         if self.gyro_calibrated is None:
@@ -222,16 +230,26 @@ class Estimator:
         r = self.params["EST_BARO_NSE"] ** 2
         ratio = nav.fuse((2,), 0, (z - nav.x[2][0],), r, nav.P_v)
         self.hgt_ratio = math.sqrt(ratio)
+        inn = z - nav.x[2][0]
         if ratio <= 1.0:
             self._baro_fused_us = t_us
             self._hgt_rejected_since = None
-        elif self._hgt_rejected_since is None:
-            self._hgt_rejected_since = t_us
-        elif t_us - self._hgt_rejected_since >= RESET_S * 1e6:
+        elif self._hgt_rejected_since is None or not self._consistent(inn, self._hgt_inn0, r):
+            self._hgt_rejected_since, self._hgt_inn0 = t_us, inn     # (again): garbage never agrees
+        elif t_us - self._hgt_rejected_since < RESET_S * 1e6:
+            self._hgt_inn0 = inn
+        else:
             nav.reset_vertical_position(z, r)   # believed at last (EKF3 ResetHeight)
             self._hgt_rejected_since = None
             self._baro_fused_us = t_us
             self.resets += 1
+
+    @staticmethod
+    def _consistent(inn: float, inn0: float, r: float) -> bool:
+        """A rejected measurement agrees with the one rejected before it (within 5 sigma of
+        the measurement noise): consistently wrong (or the estimate drifting away from a
+        good one), which the filters reset to, not garbage."""
+        return (inn - inn0) ** 2 <= 50.0 * r      # 5 sigma of a difference of two
 
     def baro_fault(self, t_us: int) -> str:
         """"" while the barometer is healthy, "TIMEOUT" (no new sample for STALE_US) or
@@ -307,11 +325,15 @@ class Estimator:
         self._gps_glitching = rp > 1.0 or rv > 1.0
         if rp <= 1.0 or rv <= 1.0:
             self._gps_fused_us = t_us
+        inn = (pos[0] - past[1], pos[1] - past[2])
         if rp <= 1.0:
             self._pos_rejected_since = None
-        elif self._pos_rejected_since is None:
-            self._pos_rejected_since = t_us
-        elif rv <= 1.0 and t_us - self._pos_rejected_since >= RESET_S * 1e6:
+        elif (self._pos_rejected_since is None or not self._consistent(inn[0], self._pos_inn0[0], r_p)
+              or not self._consistent(inn[1], self._pos_inn0[1], r_p)):
+            self._pos_rejected_since, self._pos_inn0 = t_us, inn
+        elif t_us - self._pos_rejected_since < RESET_S * 1e6 or rv > 1.0:
+            self._pos_inn0 = inn
+        else:
             # the velocity agrees, the position has not for RESET_S: believe it (EKF2's
             # resetHorizontalPositionToGnss, EKF3's ResetPosition after gpsRetryTime)
             nav.reset_horizontal((pos[0] + vel[0] * delay_s, pos[1] + vel[1] * delay_s),

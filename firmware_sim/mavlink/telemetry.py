@@ -446,6 +446,8 @@ def estimator_flags(e) -> int:
         flags |= mavlink.EKF_PRED_POS_HORIZ_REL | mavlink.EKF_PRED_POS_HORIZ_ABS
     if e.const_pos_mode:
         flags |= mavlink.EKF_CONST_POS_MODE
+    if e.gps_glitching:             # EKF3 sets it from gps_glitching; PX4 ESTIMATOR_GPS_GLITCH, same bit
+        flags |= mavlink.EKF_GPS_GLITCHING
     return flags
 
 
