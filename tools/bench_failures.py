@@ -135,7 +135,8 @@ def run_sensor(profile: str, unit: str, kind: str, observe_s: float = 30.0, sim_
         model, attr = UNIT_FIELDS[unit]
         setattr(s.vehicle.sensors.units[model], attr, kind)
     texts, mode_t, mode = [], None, mode0
-    worst_h = worst_v = est_h = est_v = 0.0
+    worst_h = worst_v = est_h = est_v = yaw = 0.0
+    psi0 = s.plant.state[8]
     crash_t = None
     fw = s.autopilot.firmware
     while c.time_s - t0 < observe_s:
@@ -156,8 +157,9 @@ def run_sensor(profile: str, unit: str, kind: str, observe_s: float = 30.0, sim_
             tx, ty, tz = s.plant.state[0], s.plant.state[1], s.plant.state[2]
             est_h = max(est_h, math.hypot(e.x_m - tx, e.y_m - ty))
             est_v = max(est_v, abs(e.z_m - tz))
+        yaw = max(yaw, abs(math.degrees(math.atan2(math.sin(s.plant.state[8] - psi0), math.cos(s.plant.state[8] - psi0)))))
     out = {"profile": profile, "unit": unit, "kind": kind, "texts": texts, "mode_t": mode_t, "mode": mode,
-           "worst_h": worst_h, "worst_v": worst_v, "est_h": est_h, "est_v": est_v, "crash_t": crash_t,
+           "worst_h": worst_h, "worst_v": worst_v, "yaw": yaw, "est_h": est_h, "est_v": est_v, "crash_t": crash_t,
            "crash": s.plant.crash_reason}
     c.close()
     return out
@@ -167,7 +169,7 @@ def sensor_table(profiles, units, kinds) -> None:
     print("one sensor fault after hovering at 20 m, 30 s observed (vehicle time; seed 1)")
     for profile in profiles:
         print(f"\n{profile}:")
-        print("  fault               failsafe          true err h / v   est err h / v    crash    first texts")
+        print("  fault               failsafe          true err h / v   yaw    est err h / v    crash    first texts")
         for unit in units:
             for kind in kinds:
                 r = run_sensor(profile, unit, kind)
@@ -175,6 +177,7 @@ def sensor_table(profiles, units, kinds) -> None:
                 crash = f"{r['crash_t']:.1f} s" if r["crash_t"] is not None else "-"
                 said = "; ".join(f"{t:.1f} s {x}" for t, x in r["texts"][:3])
                 print(f"  {unit + ' ' + kind:18s}  {fs:16s} {r['worst_h']:6.1f} / {r['worst_v']:5.1f} m"
+                      f" {r['yaw']:4.0f} deg"
                       f"  {r['est_h']:6.1f} / {r['est_v']:5.1f} m  {crash:7s}  {said}")
 
 

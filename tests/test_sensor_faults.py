@@ -1,0 +1,269 @@
+"""Sensor faults beyond "off" (issue 11 part 3): each MAV_CMD_INJECT_FAILURE type on each
+sensor unit (mavquad/sim/sensors/faults.py), ArduPilot SITL's SIM_* glitch parameters,
+what the estimator makes of them (firmware_sim/estimator/estimator.py: gating, the GPS
+jump check, resets, the barometer's TIMEOUT / STALE and the px4 profile's GPS height
+fallback), the texts each autopilot sends and the failsafes.
+
+The readings are compared with a twin suite of the same seed and no fault: the fault
+layer draws from its own generators, so the healthy twin's readings are what the faulty
+sensor would have said.  Sources: PX4 src/modules/simulation/failure_injection/
+failureInjection.cpp and simulator_mavlink/SimulatorMavlink.cpp (what PX4 SITL models),
+src/modules/sensors/vehicle_air_data/VehicleAirData.cpp ("Baro #0 failed"),
+ArduCopter/events.cpp gpsglitch_check ("GPS Glitch or Compass error", "Glitch cleared"),
+ArduPilot libraries/SITL/SITL.cpp (SIM_GPS_GLITCH_*, SIM_BARO_GLITCH, SIM_GYR1_BIAS_*,
+SIM_MAG1_FAIL), AP_NavEKF3_PosVelFusion.cpp selectHeightForFusion (no fallback from the
+baro).  Times are vehicle times."""
+from __future__ import annotations
+
+import math
+
+import pytest
+from pymavlink import mavutil
+
+import mavquad
+from firmware_sim import atmosphere, frames
+from mavquad.sim.plant import hover_state
+from mavquad.sim.sensors import SensorConfig, SensorSuite
+from mavquad.sim.sensors import faults as F
+
+L = mavutil.mavlink
+NAN = math.nan
+HOME = (47.397742, 8.545594, 488.0)
+TICK_US = 2500
+
+
+class _Plant:
+    def __init__(self, state):
+        self.state = state
+
+
+def _suites(seed=1, **cfg):
+    c = SensorConfig(**cfg)
+    return SensorSuite(c, seed, HOME), SensorSuite(c, seed, HOME)
+
+
+def _run(suite, t0_us, t1_us, state=None):
+    plant = _Plant(state or hover_state(0.0, 0.0, 10.0))
+    return [(t, suite.read(t, plant)) for t in range(t0_us, t1_us, TICK_US)]
+
+
+def _set(suite, unit, kind):
+    model, attr = F.UNIT_FIELDS[unit]
+    setattr(suite.units[model], attr, kind)
+
+
+def _new(readings, key):
+    """The readings of one slow sensor that were new (a new seq), with their times."""
+    out, seq = [], None
+    for t, raw in readings:
+        r = getattr(raw, key)
+        if r is not None and r.seq != seq:
+            seq = r.seq
+            out.append((t, r))
+    return out
+
+
+def _ned(fix):
+    return frames.ned_from_global(fix.lat_deg, fix.lon_deg, fix.alt_m, *HOME)
+
+
+# --- the readings ----------------------------------------------------------------------------
+def test_no_fault_costs_nothing_and_changes_nothing():
+    a, b = _suites()
+    assert not a.faults.active
+    ra, rb = _run(a, 0, 2_000_000), _run(b, 0, 2_000_000)
+    assert [r for _, r in ra] == [r for _, r in rb]
+    _set(a, "gps", "stuck")
+    assert a.faults.active
+    _set(a, "gps", "ok")
+    assert not a.faults.active
+
+
+@pytest.mark.parametrize("unit, key", [("gps", "gps"), ("baro", "baro"), ("mag", "mag")])
+def test_stuck_repeats_the_reading_with_new_sequence_numbers(unit, key):
+    a, b = _suites()
+    _run(a, 0, 1_000_000)
+    _run(b, 0, 1_000_000)
+    _set(a, unit, "stuck")
+    fa, fb = _new(_run(a, 1_000_000, 3_000_000), key), _new(_run(b, 1_000_000, 3_000_000), key)
+    assert len(fa) == len(fb) > 5                                 # still at the sensor's rate
+    first = fa[0][1]
+    for (_, r), (_, h) in zip(fa[1:], fb[1:]):
+        assert r.seq == h.seq
+        assert r._replace(seq=0, **({"t_meas_us": 0} if key == "gps" else {})) == \
+            first._replace(seq=0, **({"t_meas_us": 0} if key == "gps" else {}))
+        if key == "gps":
+            assert r.t_meas_us == h.t_meas_us                     # its time stamp advances
+
+
+def test_gps_wrong_is_50_m_north_50_m_east_20_m_up_and_velocity_right():
+    a, b = _suites()
+    _set(a, "gps", "wrong")
+    fa, fb = _new(_run(a, 0, 2_000_000), "gps"), _new(_run(b, 0, 2_000_000), "gps")
+    for (_, r), (_, h) in zip(fa, fb):
+        (n, e, d), (n0, e0, d0) = _ned(r), _ned(h)
+        assert (n - n0, e - e0, d - d0) == pytest.approx(F.GPS_WRONG_NED_M, abs=0.01)
+        assert (r.vn_m_s, r.ve_m_s, r.vd_m_s) == (h.vn_m_s, h.ve_m_s, h.vd_m_s)
+
+
+def test_garbage_is_anywhere_in_the_range_and_new_every_reading():
+    a, _ = _suites()
+    for unit in ("gps", "baro", "mag", "gyro", "accel"):
+        _set(a, unit, "garbage")
+    rs = _run(a, 0, 2_000_000)
+    lats = [r.lat_deg for _, r in _new(rs, "gps")]
+    assert max(lats) - min(lats) > 20.0 and all(-90.0 <= v <= 90.0 for v in lats)
+    pas = [r.pressure_pa for _, r in _new(rs, "baro")]
+    assert min(pas) >= F.BARO_RANGE_PA[0] and max(pas) <= F.BARO_RANGE_PA[1] and max(pas) - min(pas) > 20_000
+    mx = [r.x_gauss for _, r in _new(rs, "mag")]
+    assert max(abs(v) for v in mx) > 1.0 and all(abs(v) <= F.MAG_RANGE_GAUSS for v in mx)
+    g = [raw.imu.gx_rad_s for _, raw in rs]
+    limit = SensorConfig().gyro_max_rad_s
+    assert max(abs(v) for v in g) > 0.5 * limit and all(abs(v) <= limit for v in g)
+    assert len(set(g)) == len(g)
+
+
+def test_baro_and_mag_wrong_and_the_imu_biased():
+    a, b = _suites()
+    for unit in ("baro", "mag", "gyro", "accel"):
+        _set(a, unit, "wrong")
+    ra, rb = _run(a, 0, 1_000_000), _run(b, 0, 1_000_000)
+    for (_, x), (_, y) in zip(ra, rb):
+        assert x.imu.gx_rad_s - y.imu.gx_rad_s == pytest.approx(math.radians(5.0))
+        assert x.imu.az_m_s2 - y.imu.az_m_s2 == pytest.approx(1.0)
+        up = atmosphere.altitude_m(x.baro.pressure_pa) - atmosphere.altitude_m(y.baro.pressure_pa)
+        assert up == pytest.approx(20.0, abs=1e-6)
+        turn = math.atan2(y.mag.y_gauss, y.mag.x_gauss) - math.atan2(x.mag.y_gauss, x.mag.x_gauss)
+        assert math.degrees(frames.wrap_pi(turn)) == pytest.approx(30.0)
+
+
+@pytest.mark.parametrize("unit, key, healthy_hz", [("gps", "gps", 5), ("baro", "baro", 50), ("mag", "mag", 100)])
+def test_slow_sends_one_reading_in_ten(unit, key, healthy_hz):
+    a, _ = _suites()
+    _set(a, unit, "slow")
+    new = _new(_run(a, 0, 10_000_000), key)
+    assert len(new) == pytest.approx(10 * healthy_hz / 10, abs=1)
+
+
+def test_slow_imu_holds_each_reading_for_ten_reads():
+    a, _ = _suites()
+    _set(a, "gyro", "slow")
+    g = [raw.imu.gx_rad_s for _, raw in _run(a, 0, 1_000_000)]
+    assert len(set(g)) == pytest.approx(len(g) / 10, abs=1)
+
+
+def test_delayed_gyro_is_what_the_healthy_gyro_said_half_a_second_before():
+    a, b = _suites()
+    _set(a, "gyro", "delayed")
+    ra, rb = _run(a, 0, 3_000_000), _run(b, 0, 3_000_000)
+    lag = F.DELAY_US // TICK_US
+    assert all(x.imu.gx_rad_s == y.imu.gx_rad_s for (_, x), (_, y) in zip(ra[lag:], rb))
+    assert all(x.imu.ax_m_s2 == y.imu.ax_m_s2 for (_, x), (_, y) in zip(ra, rb))   # the accelerometer is its own
+
+
+@pytest.mark.parametrize("unit", ["gps", "baro", "mag"])
+def test_delayed_slow_sensor_readings_arrive_late_by_the_delay(unit):
+    a, b = _suites()
+    _set(a, unit, "delayed")
+    na, nb = _new(_run(a, 0, 3_000_000), unit), _new(_run(b, 0, 3_000_000), unit)
+    by_seq = {r.seq: t for t, r in nb}
+    lates = [t - by_seq[r.seq] for t, r in na[1:]]
+    assert len(lates) > 5 and all(d == F.DELAY_US for d in lates)
+
+
+def test_intermittent_drops_out_in_bursts_the_same_for_the_same_seed():
+    def gaps(seed):
+        a, _ = _suites(seed)
+        _set(a, "gps", "intermittent")
+        _set(a, "gyro", "intermittent")
+        rs = _run(a, 0, 30_000_000)
+        return [raw.gps is None for _, raw in rs], [math.isnan(raw.imu.gx_rad_s) for _, raw in rs]
+    off, imu_off = gaps(1)
+    assert 0.05 < sum(off) / len(off) < 0.6 and 0.05 < sum(imu_off) / len(imu_off) < 0.6
+    bursts = sum(1 for i in range(1, len(off)) if off[i] and not off[i - 1])
+    assert 4 <= bursts <= 20                                     # bursts of 0.3..2 s in 30 s
+    assert gaps(1) == (off, imu_off) and gaps(2)[0] != off
+
+
+def test_ok_clears_the_fault():
+    a, b = _suites()
+    _set(a, "gps", "wrong")
+    _run(a, 0, 1_000_000)
+    _run(b, 0, 1_000_000)
+    _set(a, "gps", "ok")
+    assert [r for _, r in _run(a, 1_000_000, 2_000_000)] == [r for _, r in _run(b, 1_000_000, 2_000_000)]
+
+
+# --- ArduPilot SITL's SIM_* glitches ------------------------------------------------------------
+def test_sim_glitch_parameters_move_the_readings():
+    a, _ = _suites(gps_glitch=(0.0001, 0.0, 5.0), baro_glitch_m=10.0,
+                   gyro_bias_frd_rad_s=(0.02, 0.0, 0.0), mag_fail=True)
+    h, _ = _suites()
+    x, y = _run(a, 0, 1_000_000)[-1][1], _run(h, 0, 1_000_000)[-1][1]
+    assert x.gps.lat_deg - y.gps.lat_deg == pytest.approx(0.0001)       # degrees, as SIM_GPS.cpp
+    assert x.gps.alt_m - y.gps.alt_m == pytest.approx(5.0)
+    assert atmosphere.altitude_m(x.baro.pressure_pa) - atmosphere.altitude_m(y.baro.pressure_pa) == \
+        pytest.approx(10.0)
+    assert x.imu.gx_rad_s - y.imu.gx_rad_s == pytest.approx(0.02)        # forward is forward in FLU
+    assert x.mag is None
+
+
+def test_sim_parameters_reach_the_suite_and_out_of_range_is_refused():
+    c = mavquad.connect(profile="ardupilot", sensors="realistic")
+    c.wait_heartbeat(timeout=2)
+    c.param_set_send("SIM_BARO_GLITCH", 15.0)
+    c.param_set_send("SIM_GPS_GLITCH_X", 2.0)                      # range -1..1 deg
+    msgs = c.advance(0.5)
+    suite = c._session.vehicle.sensors
+    assert suite.faults.baro_glitch_m == 15.0 and suite.faults.active
+    assert suite.faults.gps_glitch == (0.0, 0.0, 0.0)
+    assert c._session.params["SIM_GPS_GLITCH_X"] == 0.0
+    values = [m.param_value for m in msgs if m.get_type() == "PARAM_VALUE" and m.param_id == "SIM_GPS_GLITCH_X"]
+    assert values == [0.0] or values == []                         # refused: the old value (if any) answered
+    c.close()
+
+
+# --- MAV_CMD_INJECT_FAILURE: what is accepted ---------------------------------------------------
+def _ack(c, unit, ftype, instance=0):
+    c.mav.command_long_send(1, 1, L.MAV_CMD_INJECT_FAILURE, 0, unit, ftype, instance, 0, 0, 0, 0)
+    msgs = c.advance(0.2)
+    acks = [m.result for m in msgs if m.get_type() == "COMMAND_ACK" and m.command == L.MAV_CMD_INJECT_FAILURE]
+    texts = "".join(m.text for m in msgs if m.get_type() == "STATUSTEXT")   # chunks of 50 joined
+    return acks[0], [texts] if texts else []
+
+
+SENSOR_UNITS = {"gyro": L.FAILURE_UNIT_SENSOR_GYRO, "accel": L.FAILURE_UNIT_SENSOR_ACCEL,
+                "mag": L.FAILURE_UNIT_SENSOR_MAG, "baro": L.FAILURE_UNIT_SENSOR_BARO,
+                "gps": L.FAILURE_UNIT_SENSOR_GPS}
+TYPES = {"ok": 0, "off": 1, "stuck": 2, "garbage": 3, "wrong": 4, "slow": 5, "delayed": 6, "intermittent": 7}
+
+
+def test_every_type_on_every_sensor_unit_is_accepted_disarmed_as_px4_does():
+    c = mavquad.connect(profile="px4", sensors="realistic", params={"SYS_FAILURE_EN": 1})
+    c.wait_heartbeat(timeout=2)
+    suite = c._session.vehicle.sensors
+    for unit, code in SENSOR_UNITS.items():
+        model, attr = F.UNIT_FIELDS[unit]
+        for kind, t in TYPES.items():
+            result, texts = _ack(c, code, t, 0 if kind != "wrong" else 1)
+            assert (result, texts) == (L.MAV_RESULT_ACCEPTED, []), (unit, kind, texts)
+            assert getattr(suite.units[model], attr) == kind
+        _ack(c, code, TYPES["ok"])
+    assert not c._session.autopilot.commander.armed and not suite.faults.active
+    c.close()
+
+
+def test_bad_injections_are_refused_with_a_reason_and_change_nothing():
+    c = mavquad.connect(profile="px4", sensors="realistic", params={"SYS_FAILURE_EN": 1})
+    c.wait_heartbeat(timeout=2)
+    suite = c._session.vehicle.sensors
+    cases = [((L.FAILURE_UNIT_SENSOR_GPS, 2, 2), "failure injection: gps 2 does not exist (1..1, 0 all)"),
+             ((L.FAILURE_UNIT_SENSOR_GPS, 9, 0), "failure injection: type 9 does not exist"),
+             ((77, 1, 0), "failure injection: unit 77 does not exist"),
+             ((L.FAILURE_UNIT_SYSTEM_MAVLINK_SIGNAL, 1, 0),
+              "failure injection: mavlink_signal: not handled (PX4 has no handler either)")]
+    for (unit, ftype, inst), reason in cases:
+        result, texts = _ack(c, unit, ftype, inst)
+        assert result == L.MAV_RESULT_UNSUPPORTED and texts == [reason], texts
+    assert not suite.faults.active and suite.gps.fault == "ok"
+    c.close()
