@@ -267,3 +267,193 @@ def test_bad_injections_are_refused_with_a_reason_and_change_nothing():
         assert result == L.MAV_RESULT_UNSUPPORTED and texts == [reason], texts
     assert not suite.faults.active and suite.gps.fault == "ok"
     c.close()
+
+
+# --- in flight: the estimator, the failsafes and the texts (hover at 20 m, seed 1) -------------
+def _hover(profile, **params):
+    if profile == "px4":
+        params.setdefault("SYS_FAILURE_EN", 1)
+    c = mavquad.connect(profile=profile, sensors="realistic", params=params or None, seed=1)
+    c.wait_heartbeat(timeout=2)
+    c.advance(5)
+    if profile == "ardupilot":
+        c.set_mode("GUIDED")
+        c.advance(0.2)
+    c.arducopter_arm()
+    c.advance(0.5)
+    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
+                            20.0 if profile == "ardupilot" else 508.0)
+    c.advance(15)
+    assert c.truth.altitude_m == pytest.approx(20.0, abs=1.0)
+    return c
+
+
+class _Watch:
+    """What happens over `seconds` after a fault: texts with their times, the estimator's
+    status and the truth every 0.1 s, the messages."""
+
+    def __init__(self, c, seconds):
+        s = c._session
+        self.t0, self.texts, self.samples, self.msgs = c.time_s, [], [], []
+        est = s.autopilot.firmware.estimator
+        while c.time_s - self.t0 < seconds:
+            msgs = c.advance(0.1)
+            self.msgs += msgs
+            t = round(c.time_s - self.t0, 1)
+            self.texts += [(t, m.text) for m in msgs if m.get_type() == "STATUSTEXT" and m.text]
+            e = s.autopilot.firmware.last_sample.estimate
+            self.samples.append((t, est.status(s.vehicle.t_us), tuple(s.plant.state[:3]),
+                                 (e.x_m, e.y_m, e.z_m), s.autopilot.commander.mode, s.plant.crashed))
+
+    def first(self, text):
+        return next((t for t, x in self.texts if x == text), None)
+
+    def words(self):
+        return [x for _, x in self.texts]
+
+
+def _inject(c, unit, kind):
+    c.mav.command_long_send(1, 1, L.MAV_CMD_INJECT_FAILURE, 0, SENSOR_UNITS[unit], TYPES[kind], 0, 0, 0, 0, 0)
+
+
+def test_px4_gps_wrong_is_rejected_then_believed_after_7_s_and_flagged_a_glitch():
+    c = _hover("px4")
+    _inject(c, "gps", "wrong")
+    w = _Watch(c, 12)
+    early = [st for t, st, *_ in w.samples if 1.5 <= t <= 6.0]      # the jump fails the checks for 1 s
+    assert all(st.pos_ratio > 1.0 and st.gps_glitching and st.pos_horiz_ok for st in early), \
+        [(t, st.pos_ratio, st.gps_glitching, st.pos_horiz_ok) for t, st, *_ in w.samples[:70:5]]
+    flags = [m.flags for m in w.msgs if m.get_type() == "ESTIMATOR_STATUS"]
+    assert any(f & L.ESTIMATOR_GPS_GLITCH for f in flags)
+    jump = [t for t, st, *_ in w.samples if st.resets]
+    assert jump and 7.0 <= jump[0] <= 9.5, jump[:3]                # RESET_S after the first rejection
+    t, st, true, est, mode, crashed = w.samples[-1]
+    assert math.hypot(est[0] - true[0], est[1] - true[1]) == pytest.approx(math.hypot(50, 50), abs=5)
+    assert not st.gps_glitching and mode == "BRAKE" and not crashed       # no failsafe: it is "good"
+    c.close()
+
+
+def test_px4_gps_garbage_never_passes_the_checks_and_the_position_is_lost():
+    c = _hover("px4")
+    _inject(c, "gps", "garbage")
+    w = _Watch(c, 8)
+    lost = w.first("Position estimate lost: LAND")
+    assert lost is not None and 4.0 <= lost <= 6.5, w.texts
+    assert all(st.resets == 0 for _, st, *_ in w.samples)         # never reset to garbage
+    assert c._session.autopilot.commander.mode == "LAND"
+    c.close()
+
+
+@pytest.mark.parametrize("kind", ["slow", "delayed", "intermittent"])
+def test_px4_gps_slow_delayed_intermittent_are_flown_through(kind):
+    c = _hover("px4")
+    _inject(c, "gps", kind)
+    w = _Watch(c, 15)
+    assert "Position estimate lost: LAND" not in w.words()
+    assert all(mode == "BRAKE" for *_, mode, _ in w.samples)
+    assert max(math.hypot(true[0], true[1]) for _, _, true, *_ in w.samples) < 8.0
+    c.close()
+
+
+def test_px4_gps_stuck_is_not_detected_and_the_vehicle_drifts_off():
+    """The receiver repeats its last fix, velocity included: the estimator cannot tell it from
+    hovering, and the position it holds drifts from the truth (PX4 SITL's stuck GPS)."""
+    c = _hover("px4")
+    _inject(c, "gps", "stuck")
+    w = _Watch(c, 30)
+    errs = [math.hypot(est[0] - true[0], est[1] - true[1]) for _, _, true, est, *_ in w.samples]
+    assert errs[-1] > 20.0 and all(st.pos_horiz_ok for _, st, *_ in w.samples)
+    c.close()
+
+
+def test_px4_baro_off_falls_back_to_the_gps_height_and_says_so():
+    c = _hover("px4")
+    _inject(c, "baro", "off")
+    w = _Watch(c, 20)
+    t = w.first("Baro #0 failed:  TIMEOUT!")
+    assert t is not None and 0.4 <= t <= 1.0, w.texts
+    after = [(st, true) for tt, st, true, *_ in w.samples if tt > 1.5]
+    assert all(st.hgt_source == "gps" and not st.baro_ok and st.pos_vert_ok for st, _ in after)
+    assert max(abs(true[2] - 20.0) for _, true in after) < 1.5      # EKF2 flies on, the mission would too
+    health = [m for m in w.msgs if m.get_type() == "SYS_STATUS"][-1]
+    assert not health.onboard_control_sensors_health & L.MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE
+    assert all(mode == "BRAKE" for *_, mode, _ in w.samples)
+    c.close()
+
+
+def test_px4_baro_stuck_is_stale_after_100_samples():
+    c = _hover("px4")
+    _inject(c, "baro", "stuck")
+    w = _Watch(c, 6)
+    t = w.first("Baro #0 failed:  STALE!")
+    assert t is not None and 1.8 <= t <= 2.6, w.texts                # 100 samples at 50 Hz
+    assert w.samples[-1][1].hgt_source == "gps"
+    c.close()
+
+
+def test_px4_baro_garbage_is_rejected_and_the_height_holds():
+    c = _hover("px4")
+    _inject(c, "baro", "garbage")
+    w = _Watch(c, 15)
+    assert all(st.resets == 0 for _, st, *_ in w.samples)
+    assert max(st.hgt_ratio for _, st, *_ in w.samples) > 1.0
+    assert max(abs(true[2] - 20.0) for _, _, true, *_ in w.samples) < 2.0
+    c.close()
+
+
+def test_px4_mag_wrong_turns_the_heading_30_deg():
+    c = _hover("px4")
+    psi0 = c._session.plant.state[8]
+    _inject(c, "mag", "wrong")
+    c.advance(40)
+    turn = math.degrees(frames.wrap_pi(c._session.plant.state[8] - psi0))
+    assert 20.0 < abs(turn) < 45.0, turn                # the heading follows the compass (no gate in
+    # attitude_estimator_q either), overshooting while the position loop turns with it
+    c.close()
+
+
+def test_px4_gyro_stuck_is_a_crash_and_a_lockdown():
+    c = _hover("px4")
+    _inject(c, "gyro", "stuck")
+    w = _Watch(c, 10)
+    assert any(crashed for *_, crashed in w.samples)
+    assert "Critical failure detected: lockdown" in w.words(), w.texts
+    c.close()
+
+
+def test_ardupilot_sim_gps_glitch_is_a_glitch_then_a_reset_to_it():
+    c = _hover("ardupilot")
+    c.param_set_send("SIM_GPS_GLITCH_X", 0.0003)                   # 33 m north
+    w = _Watch(c, 12)
+    on, off = w.first("GPS Glitch or Compass error"), w.first("Glitch cleared")
+    assert on is not None and on < 0.5 and off is not None and 7.0 <= off <= 9.5, w.texts
+    flags = [m.flags for m in w.msgs if m.get_type() == "EKF_STATUS_REPORT"]
+    assert any(f & L.EKF_GPS_GLITCHING for f in flags) and not flags[-1] & L.EKF_GPS_GLITCHING
+    assert "EKF variance" not in w.words()                          # the velocity stayed good
+    c.close()
+
+
+def test_ardupilot_baro_disabled_dead_reckons_the_height_without_a_failsafe():
+    """EKF3 with EK3_SRC1_POSZ = 1 has no fallback from the baro (selectHeightForFusion): the
+    height rides on the accelerometer and the GPS vertical velocity, and drifts."""
+    c = _hover("ardupilot")
+    c.param_set_send("SIM_BARO_DISABLE", 1)
+    w = _Watch(c, 30)
+    assert w.texts == [] or all("EKF" not in x and "Baro" not in x for x in w.words()), w.texts
+    after = [(st, true) for t, st, true, *_ in w.samples if t > 1.0]
+    assert all(st.hgt_source == "" and not st.baro_ok for st, _ in after)
+    assert max(abs(true[2] - 20.0) for _, true in after) < 5.0
+    assert c._session.autopilot.commander.mode == "GUIDED"
+    c.close()
+
+
+def test_ardupilot_sim_mag1_fail_and_gyro_bias_are_flown_through():
+    c = _hover("ardupilot")
+    c.param_set_send("SIM_MAG1_FAIL", 1)
+    c.param_set_send("SIM_GYR1_BIAS_Z", 0.02)                       # within what the filter learns
+    w = _Watch(c, 20)
+    st = w.samples[-1][1]
+    assert not st.mag_ok and st.pos_horiz_ok
+    assert max(math.hypot(true[0], true[1]) for _, _, true, *_ in w.samples) < 2.0
+    assert c._session.autopilot.commander.mode == "GUIDED"
+    c.close()

@@ -403,7 +403,7 @@ def fence_status(s: VehicleStatus):
 # The flags of a healthy EKF3 on ArduPilot SITL: attitude, horizontal and vertical velocity,
 # relative and absolute horizontal position, absolute vertical position, and the predicted
 # positions (AP_NavEKF3_Outputs.cpp getFilterStatus -> GCS send_ekf_status_report).
-# ESTIMATOR_STATUS_FLAGS has the same bits (PX4's estimator_status).
+# ESTIMATOR_STATUS_FLAGS has the same bits up to 512 (PX4's estimator_status; estimator_status()).
 ESTIMATE_ATTITUDE = mavlink.EKF_ATTITUDE
 ESTIMATE_VELOCITY = mavlink.EKF_VELOCITY_HORIZ | mavlink.EKF_VELOCITY_VERT
 ESTIMATE_POSITION = (mavlink.EKF_POS_HORIZ_REL | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_POS_VERT_ABS
@@ -468,8 +468,13 @@ def estimator_status(s: VehicleStatus):
     """PX4's ESTIMATOR_STATUS (test ratios below 1 when usable)."""
     e = s.estimator
     if e is not None:
+        # ESTIMATOR_STATUS_FLAGS share EKF_STATUS_FLAGS' bits up to 512; above they differ:
+        # 1024 is ESTIMATOR_GPS_GLITCH (EKF_UNINITIALIZED there), and there is no
+        # uninitialised bit (an unaligned estimator reports no flags)
+        ekf = estimator_flags(e)
+        flags = (ekf & 0x3FF) | (mavlink.ESTIMATOR_GPS_GLITCH if ekf & mavlink.EKF_GPS_GLITCHING else 0)
         return mavlink.MAVLink_estimator_status_message(
-            s.t_us & 0xFFFFFFFFFFFFFFFF, estimator_flags(e), e.vel_ratio ** 2, e.pos_ratio ** 2,
+            s.t_us & 0xFFFFFFFFFFFFFFFF, flags, e.vel_ratio ** 2, e.pos_ratio ** 2,
             e.hgt_ratio ** 2, e.mag_ratio ** 2, 0.0, 0.0,
             min(e.pos_horiz_accuracy_m, 1e6), min(e.pos_vert_accuracy_m, 1e6))
     flags = estimate_flags(s)
