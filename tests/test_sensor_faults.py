@@ -238,7 +238,7 @@ SENSOR_UNITS = {"gyro": L.FAILURE_UNIT_SENSOR_GYRO, "accel": L.FAILURE_UNIT_SENS
 TYPES = {"ok": 0, "off": 1, "stuck": 2, "garbage": 3, "wrong": 4, "slow": 5, "delayed": 6, "intermittent": 7}
 
 
-def test_every_type_on_every_sensor_unit_is_accepted_disarmed_as_px4_does():
+def test_every_type_on_every_sensor_unit_is_accepted_disarmed_as_px4_does():      # BEHAVIOUR row 33
     c = mavquad.connect(profile="px4", sensors="realistic", params={"SYS_FAILURE_EN": 1})
     c.wait_heartbeat(timeout=2)
     suite = c._session.vehicle.sensors
@@ -316,7 +316,7 @@ def _inject(c, unit, kind):
     c.mav.command_long_send(1, 1, L.MAV_CMD_INJECT_FAILURE, 0, SENSOR_UNITS[unit], TYPES[kind], 0, 0, 0, 0, 0)
 
 
-def test_px4_gps_wrong_is_rejected_then_believed_after_7_s_and_flagged_a_glitch():
+def test_px4_gps_wrong_is_rejected_then_believed_after_7_s_and_flagged_a_glitch():      # BEHAVIOUR row 37
     c = _hover("px4")
     _inject(c, "gps", "wrong")
     w = _Watch(c, 12)
@@ -366,7 +366,7 @@ def test_px4_gps_stuck_is_not_detected_and_the_vehicle_drifts_off():
     c.close()
 
 
-def test_px4_baro_off_falls_back_to_the_gps_height_and_says_so():
+def test_px4_baro_off_falls_back_to_the_gps_height_and_says_so():      # BEHAVIOUR row 38
     c = _hover("px4")
     _inject(c, "baro", "off")
     w = _Watch(c, 20)
@@ -421,7 +421,7 @@ def test_px4_gyro_stuck_is_a_crash_and_a_lockdown():
     c.close()
 
 
-def test_ardupilot_sim_gps_glitch_is_a_glitch_then_a_reset_to_it():
+def test_ardupilot_sim_gps_glitch_is_a_glitch_then_a_reset_to_it():      # BEHAVIOUR row 37
     c = _hover("ardupilot")
     c.param_set_send("SIM_GPS_GLITCH_X", 0.0003)                   # 33 m north
     w = _Watch(c, 12)
@@ -433,7 +433,7 @@ def test_ardupilot_sim_gps_glitch_is_a_glitch_then_a_reset_to_it():
     c.close()
 
 
-def test_ardupilot_baro_disabled_dead_reckons_the_height_without_a_failsafe():
+def test_ardupilot_baro_disabled_dead_reckons_the_height_without_a_failsafe():      # BEHAVIOUR row 38
     """EKF3 with EK3_SRC1_POSZ = 1 has no fallback from the baro (selectHeightForFusion): the
     height rides on the accelerometer and the GPS vertical velocity, and drifts."""
     c = _hover("ardupilot")
