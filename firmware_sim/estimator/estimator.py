@@ -404,17 +404,18 @@ class Estimator:
         grow = qa * dt ** 3 / 3.0 + 2.0 * dt * nav.P_h.P[0][1] + dt * dt * nav.P_h.P[1][1]
         h_acc = math.sqrt(max(0.0, nav.P_h.P[0][0] + grow))
         v_acc = math.sqrt(max(0.0, nav.P_v.P[0][0]))
-        baro_fault = self.baro_fault(t_us)
-        hgt_source = "baro" if not baro_fault else ("gps" if self.gps_height_fallback and fusing else "")
+        baro_ok = t_us - self._baro_rx_us <= STALE_US          # baro_fault(), written out
+        if baro_ok and (self._baro_same < BARO_STALE_COUNT or not self.gps_height_fallback):
+            baro_fault, hgt_source = "", "baro"
+        else:
+            baro_fault = "STALE" if baro_ok else "TIMEOUT"
+            hgt_source = "gps" if self.gps_height_fallback and fusing else ""
+        a_fusing = attitude_ok and fusing
+        a_height = attitude_ok and height
+        # positional, in the field order (a 23-field keyword call costs a third more)
         return EstimatorStatus(
-            aligned=self.att.aligned, attitude_ok=attitude_ok,
-            velocity_horiz_ok=attitude_ok and fusing, velocity_vert_ok=attitude_ok and height,
-            pos_horiz_ok=attitude_ok and fusing, pos_vert_ok=attitude_ok and height,
-            gps_checks_ok=attitude_ok and (fusing or checks), const_pos_mode=not fusing,
-            vel_ratio=self.vel_ratio, pos_ratio=self.pos_ratio, hgt_ratio=self.hgt_ratio,
-            mag_ratio=min(self.att.mag_ratio, 10.0),
-            pos_horiz_accuracy_m=h_acc, pos_vert_accuracy_m=v_acc,
-            gyro_ok=gyro_ok, accel_ok=accel_ok,
-            mag_ok=t_us - self._mag_rx_us <= STALE_US, baro_ok=baro_fault == "",
-            gps_ok=gps_fresh and fusing, gps_glitching=fusing and self._gps_glitching,
-            baro_fault=baro_fault, hgt_source=hgt_source, resets=self.resets)
+            self.att.aligned, attitude_ok, a_fusing, a_height, a_fusing, a_height,
+            attitude_ok and (fusing or checks), not fusing,
+            self.vel_ratio, self.pos_ratio, self.hgt_ratio, min(self.att.mag_ratio, 10.0),
+            h_acc, v_acc, gyro_ok, accel_ok, t_us - self._mag_rx_us <= STALE_US, baro_fault == "",
+            gps_fresh and fusing, fusing and self._gps_glitching, baro_fault, hgt_source, self.resets)
