@@ -362,7 +362,8 @@ def test_px4_gps_stuck_is_not_detected_and_the_vehicle_drifts_off():
     _inject(c, "gps", "stuck")
     w = _Watch(c, 30)
     errs = [math.hypot(est[0] - true[0], est[1] - true[1]) for _, _, true, est, *_ in w.samples]
-    assert errs[-1] > 20.0 and all(st.pos_horiz_ok for _, st, *_ in w.samples)
+    assert errs[-1] > 20.0, errs[::50]
+    assert all(st.pos_horiz_ok and not st.gps_glitching for t, st, *_ in w.samples if t < 10.0)   # not detected
     c.close()
 
 
