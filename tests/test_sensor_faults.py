@@ -458,3 +458,19 @@ def test_ardupilot_sim_mag1_fail_and_gyro_bias_are_flown_through():
     assert max(math.hypot(true[0], true[1]) for _, _, true, *_ in w.samples) < 2.0
     assert c._session.autopilot.commander.mode == "GUIDED"
     c.close()
+
+
+def test_px4_mag_stuck_or_off_is_failed_and_said():
+    """PX4's sensors module fails a compass that repeats itself (DataValidator STALE) or
+    stops (TIMEOUT): "Mag #0 failed" (VehicleMagnetometer.cpp CheckFailover)."""
+    c = _hover("px4")
+    _inject(c, "mag", "stuck")
+    w = _Watch(c, 3)
+    t = w.first("Mag #0 failed:  STALE!")
+    assert t is not None and 0.9 <= t <= 1.5, w.texts                # 100 samples at 100 Hz
+    assert w.samples[-1][1].mag_fault == "STALE" and not w.samples[-1][1].mag_ok
+    _inject(c, "mag", "off")
+    w = _Watch(c, 2)
+    assert w.first("Mag #0 failed:  TIMEOUT!") is not None, w.texts
+    assert all(mode == "BRAKE" for *_, mode, _ in w.samples)
+    c.close()

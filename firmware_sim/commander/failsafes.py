@@ -35,9 +35,10 @@ by a STATUSTEXT and shows in the heartbeat mode.
   fail: ardupilot "GPS Glitch or Compass error" while the GPS is used and its fixes are
   rejected, "Glitch cleared" after (ArduCopter/events.cpp gpsglitch_check, on EKF3's
   gps_glitching); px4 "Baro #0 failed:  TIMEOUT!" / "STALE!" (emergency) when the
-  barometer stops or repeats itself (src/modules/sensors/vehicle_air_data/VehicleAirData.cpp
-  CheckFailover, the DataValidator's flags; PX4 reports the same for its other sensors,
-  mavquad for the barometer).  No failsafe follows from a barometer alone: EKF2 flies on
+  barometer stops or repeats itself, "Mag #0 failed: ..." for the compass
+  (src/modules/sensors/vehicle_air_data/VehicleAirData.cpp and
+  vehicle_magnetometer/VehicleMagnetometer.cpp CheckFailover, the DataValidator's flags;
+  PX4 reports the IMU the same way, mavquad does not).  No failsafe follows from a barometer alone: EKF2 flies on
   the GNSS height (EKF2_HGT_REF 1), ArduCopter's ekf_check looks at no height variance.
 - Manual input: STABILIZE in flight with no MANUAL_CONTROL for MAN_TIMEOUT s -> LAND (no
   mode would hold the throttle); the climb-rate and position modes centre the sticks and
@@ -119,7 +120,7 @@ class Failsafes:
         self._ekf_good_since: int | None = None
         self.ekf_failsafe = False
         self._glitch_told = False
-        self._baro_told = ""
+        self._told: dict[str, str] = {}       # px4: the sensor fault last announced
 
     def armed(self) -> None:
         """At arming: no failsafe, the battery latch and the estimator failsafe released."""
@@ -275,11 +276,11 @@ class Failsafes:
     def _sensor_texts(self, est) -> None:
         ctx = self.ctx
         if self.profile == "px4":
-            fault = est.baro_fault
-            if fault != self._baro_told:
-                self._baro_told = fault
-                if fault:
-                    ctx.message(SEV_EMERGENCY, f"Baro #0 failed:  {fault}!")
+            for sensor, fault in (("Baro", est.baro_fault), ("Mag", est.mag_fault)):
+                if fault != self._told.get(sensor, ""):
+                    self._told[sensor] = fault
+                    if fault:
+                        ctx.message(SEV_EMERGENCY, f"{sensor} #0 failed:  {fault}!")
             return
         glitching = est.gps_glitching
         if glitching != self._glitch_told:

@@ -37,13 +37,15 @@ them fail):
   7 s; EKF3 waits 10 s, gpsRetryTimeNoTAS_ms / hgtRetryTimeMode0_ms), so a GPS that is
   consistently wrong moves the estimate after 7 s, as on the real ones;
 - the barometer is failed after STALE_US without a new sample (TIMEOUT) or after
-  BARO_STALE_COUNT samples of exactly the same pressure (STALE: a real sensor's noise never
+  STALE_COUNT samples of exactly the same pressure (STALE: a real sensor's noise never
   repeats; PX4's DataValidator, VALUE_EQUAL_COUNT_DEFAULT 100).  With
   `gps_height_fallback` (the px4 profile: EKF2_HGT_REF is GNSS by default, and EKF2 keeps
   the GNSS height when the baro fails) the GPS height is fused while the baro is failed;
   without (the ardupilot profile: EKF3 with EK3_SRC1_POSZ = 1 falls back *to* the baro,
   never from it, AP_NavEKF3_PosVelFusion.cpp selectHeightForFusion) the height is dead
   reckoned on the accelerometer and the GPS vertical velocity, and a stuck baro is fused.
+  The compass the same way: with the STALE check (px4) a compass that repeats itself
+  STALE_COUNT times is no longer fused (the heading rides on the gyro).
 """
 from __future__ import annotations
 
@@ -70,7 +72,7 @@ STILL_RAD_S = 0.05             # gyro calibration: every reading within this of 
 GPS_JUMP_M = 5.0               # a fix this far (or 10 h_acc) from where the last one said
 GPS_JUMP_MAX_GAP_US = 2_000_000  # fixes further apart are not compared
 RESET_S = 7.0                  # a measurement rejected this long is believed (EKF2 reset_timeout_max)
-BARO_STALE_COUNT = 100         # identical pressures in a row: STALE (PX4 DataValidator)
+STALE_COUNT = 100              # identical readings in a row: STALE (PX4 DataValidator)
 _NAN_ESTIMATE = Estimate(*([NAN] * 12))
 
 
@@ -80,6 +82,9 @@ class Estimator:
         frame's origin (the boot position) [deg, deg, m AMSL]; gps_height_fallback: fuse
         the GPS height while the barometer has failed (PX4 EKF2; ArduPilot EKF3 does not)."""
         self.gps_height_fallback = gps_height_fallback
+        # PX4's sensors module (DataValidator) also fails a baro or compass that repeats
+        # itself (STALE); ArduPilot has no such check: the same flag, the px4 profile's
+        self.stale_checks = gps_height_fallback
         missing = [d for d in ESTIMATOR_PARAMS if d.name not in params]
         if missing:
             params.add(missing)
@@ -111,8 +116,8 @@ class Estimator:
         self._hgt_rejected_since: int | None = None
         self._pos_inn0 = (0.0, 0.0)
         self._hgt_inn0 = 0.0
-        self._baro_last_pa = math.nan
-        self._baro_same = 0
+        self._baro_last_pa = self._mag_last_x = math.nan
+        self._baro_same = self._mag_same = 0
         self.resets = 0
         self._weights = ()
         self._status_key = None
@@ -137,6 +142,12 @@ class Estimator:
         if mag is not None and mag.seq != self._mag_seq:
             self._mag_seq, self._mag_rx_us = mag.seq, t_us
             new_mag = (mag.x_gauss, mag.y_gauss, mag.z_gauss)
+            if new_mag[0] == self._mag_last_x:             # 100 Hz: the STALE check
+                self._mag_same += 1
+                if self._mag_same >= STALE_COUNT and self.stale_checks:
+                    new_mag = None                         # failed: the heading on the gyro alone
+            else:
+                self._mag_last_x, self._mag_same = new_mag[0], 0
         if not (gyro_ok and accel_ok):
             b = raw.baro                 # nothing to propagate with: the last solution stands;
             if b is not None and b.seq != self._baro_seq:
@@ -220,7 +231,7 @@ class Estimator:
             self._baro_same += 1
         else:
             self._baro_last_pa, self._baro_same = pa, 0
-        if self._baro_same >= BARO_STALE_COUNT and self.gps_height_fallback:
+        if self._baro_same >= STALE_COUNT and self.stale_checks:
             return                              # failed STALE: the GPS height stands in
         if not 1.0 <= pa <= 1.2e6:
             return                              # not a pressure (below any sensor's range)
@@ -253,10 +264,10 @@ class Estimator:
 
     def baro_fault(self, t_us: int) -> str:
         """"" while the barometer is healthy, "TIMEOUT" (no new sample for STALE_US) or
-        "STALE" (BARO_STALE_COUNT identical pressures in a row)."""
+        "STALE" (STALE_COUNT identical pressures in a row)."""
         if t_us - self._baro_rx_us > STALE_US:
             return "TIMEOUT"
-        return "STALE" if self.gps_height_fallback and self._baro_same >= BARO_STALE_COUNT else ""
+        return "STALE" if self.stale_checks and self._baro_same >= STALE_COUNT else ""
 
     def _gps_height(self, t_us: int) -> bool:
         """The GPS height is fused: the fallback is on and the barometer failed."""
@@ -404,8 +415,10 @@ class Estimator:
         grow = qa * dt ** 3 / 3.0 + 2.0 * dt * nav.P_h.P[0][1] + dt * dt * nav.P_h.P[1][1]
         h_acc = math.sqrt(max(0.0, nav.P_h.P[0][0] + grow))
         v_acc = math.sqrt(max(0.0, nav.P_v.P[0][0]))
+        mag_fault = ("TIMEOUT" if t_us - self._mag_rx_us > STALE_US else
+                     ("STALE" if self._mag_same >= STALE_COUNT and self.stale_checks else ""))
         baro_ok = t_us - self._baro_rx_us <= STALE_US          # baro_fault(), written out
-        if baro_ok and (self._baro_same < BARO_STALE_COUNT or not self.gps_height_fallback):
+        if baro_ok and (self._baro_same < STALE_COUNT or not self.stale_checks):
             baro_fault, hgt_source = "", "baro"
         else:
             baro_fault = "STALE" if baro_ok else "TIMEOUT"
@@ -417,5 +430,6 @@ class Estimator:
             self.att.aligned, attitude_ok, a_fusing, a_height, a_fusing, a_height,
             attitude_ok and (fusing or checks), not fusing,
             self.vel_ratio, self.pos_ratio, self.hgt_ratio, min(self.att.mag_ratio, 10.0),
-            h_acc, v_acc, gyro_ok, accel_ok, t_us - self._mag_rx_us <= STALE_US, baro_fault == "",
-            gps_fresh and fusing, fusing and self._gps_glitching, baro_fault, hgt_source, self.resets)
+            h_acc, v_acc, gyro_ok, accel_ok, mag_fault == "", baro_fault == "",
+            gps_fresh and fusing, fusing and self._gps_glitching, baro_fault, hgt_source, self.resets,
+            mag_fault)

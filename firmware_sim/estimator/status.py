@@ -29,6 +29,7 @@ class EstimatorStatus(NamedTuple):
                                 # over and over (PX4's DataValidator flags)
     hgt_source: str = "baro"    # what the height is fused from: "baro", "gps", "" nothing
     resets: int = 0             # position / height resets to a measurement so far
+    mag_fault: str = ""         # as baro_fault, for the compass
 
 
 NOT_STARTED = EstimatorStatus(False, False, False, False, False, False, False, True,
