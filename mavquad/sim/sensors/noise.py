@@ -15,8 +15,8 @@ import math
 
 import numpy as np
 
-FAULTS_WIRED = ("ok", "off", "stuck", "garbage", "wrong", "slow", "delayed", "intermittent")
 FAULTS_KNOWN = ("ok", "off", "stuck", "garbage", "wrong", "slow", "delayed", "intermittent")
+FAULTS_WIRED = FAULTS_KNOWN        # every one modelled (faults.py)
 _BLOCK = 4096
 
 
@@ -48,11 +48,9 @@ class NormalStream:
 
 
 def check_fault(name: str) -> str:
-    """The fault name if this version models it; else ValueError saying why."""
-    if name in FAULTS_WIRED:
-        return name
+    """The fault name if it is one of FAILURE_TYPE's; else ValueError saying so."""
     if name in FAULTS_KNOWN:
-        raise ValueError(f"sensor fault {name!r} is not modelled yet (only {', '.join(FAULTS_WIRED)})")
+        return name
     raise ValueError(f"unknown sensor fault {name!r}; known: {', '.join(FAULTS_KNOWN)}")
 
 
