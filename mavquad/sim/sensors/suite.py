@@ -45,10 +45,20 @@ class SensorSuite:
         self._unit_of = {(model, attr): unit for unit, (model, attr) in UNIT_FIELDS.items()}
         for model in self.units.values():
             model._fault_listener = self._fault_changed
+        self._pick_read()
 
     def _fault_changed(self, model, attr: str, kind: str) -> None:
         name = next(k for k, v in self.units.items() if v is model)
         self.faults.set_fault(self._unit_of[(name, attr)], kind)
+        self._pick_read()
+
+    def _pick_read(self) -> None:
+        """`read` is the plain one while no fault or glitch is set (the healthy vehicle's
+        tick pays nothing for faults.py), the faulty one otherwise."""
+        if self.faults.active:
+            self.read = self._read_faulty
+        else:
+            self.__dict__.pop("read", None)
 
     def configure(self, config: SensorConfig) -> None:
         """New noise levels and rates (a SIM_* change); the models keep their state."""
@@ -56,13 +66,16 @@ class SensorSuite:
         for unit in self.units.values():
             unit.config = config
         self.faults.configure(config)
+        self._pick_read()
 
     def read(self, t_us: int, plant) -> RawSensors:
         s = plant.state
-        raw = RawSensors(self.imu.read(t_us, s), self.gps.read(t_us, s), self.baro.read(t_us, s),
-                         self.mag.read(t_us, s))
-        faults = self.faults
-        return faults.apply(t_us, raw) if faults.active else raw
+        return RawSensors(self.imu.read(t_us, s), self.gps.read(t_us, s), self.baro.read(t_us, s),
+                          self.mag.read(t_us, s))
+
+    def _read_faulty(self, t_us: int, plant) -> RawSensors:
+        """read() while a fault or a SIM_* glitch is set: the readings through faults.py."""
+        return self.faults.apply(t_us, SensorSuite.read(self, t_us, plant))
 
     def battery(self, volts: float, amps: float) -> tuple[float, float]:
         """The battery monitor's readings of the true voltage and current (NaN stays NaN).
