@@ -73,10 +73,11 @@ def test_no_fault_costs_nothing_and_changes_nothing():
     assert not a.faults.active
     ra, rb = _run(a, 0, 2_000_000), _run(b, 0, 2_000_000)
     assert [r for _, r in ra] == [r for _, r in rb]
+    assert "read" not in a.__dict__                               # the plain read, untouched
     _set(a, "gps", "stuck")
-    assert a.faults.active
+    assert a.faults.active and a.read == a._read_faulty
     _set(a, "gps", "ok")
-    assert not a.faults.active
+    assert not a.faults.active and "read" not in a.__dict__
 
 
 @pytest.mark.parametrize("unit, key", [("gps", "gps"), ("baro", "baro"), ("mag", "mag")])

@@ -4,8 +4,8 @@ SITL's SIM_* glitch parameters.
 
 The sensor models compute their readings as if healthy ("off" excepted: the model itself
 sends nothing, as before); `SensorFaults.apply(t_us, raw)` turns the suite's RawSensors
-into the faulty ones.  The suite calls it only while a fault or a glitch is set (one
-attribute test per tick otherwise), so a healthy vehicle pays nothing.
+into the faulty ones.  The suite calls it only while a fault or a glitch is set (its `read`
+is swapped for one that does), so a healthy vehicle pays nothing.
 
 Readings of the slow sensors (GPS, barometer, magnetometer) carry a `seq` that counts new
 readings; a faulty sensor keeps that rhythm (its readings stay "new" at the sensor's own
