@@ -38,10 +38,15 @@ L = mavutil.mavlink
 NAN = math.nan
 
 
-def hover(profile: str):
-    c = mavquad.connect(profile=profile, params={"SYS_FAILURE_EN": 1} if profile == "px4" else None)
+def hover(profile: str, sensors: str = "ideal", params: dict | None = None, boot_s: float = 3.0):
+    """Armed and hovering at 20 m after take-off (realistic sensors: seed 1, a longer boot
+    for the estimator)."""
+    p = {"SYS_FAILURE_EN": 1} if profile == "px4" else {}
+    p.update(params or {})
+    c = mavquad.connect(profile=profile, sensors=sensors, params=p or None,
+                        **({"seed": 1} if sensors == "realistic" else {}))
     c.wait_heartbeat(timeout=2)
-    c.advance(3)
+    c.advance(boot_s)
     if profile == "ardupilot":
         c.set_mode("GUIDED")
         c.advance(0.2)
@@ -102,26 +107,9 @@ TYPES = {"off": L.FAILURE_TYPE_OFF, "stuck": L.FAILURE_TYPE_STUCK, "garbage": L.
          "intermittent": L.FAILURE_TYPE_INTERMITTENT}
 
 
-def hover_realistic(profile: str, params: dict | None = None):
-    p = {"SYS_FAILURE_EN": 1} if profile == "px4" else {}
-    p.update(params or {})
-    c = mavquad.connect(profile=profile, sensors="realistic", params=p or None, seed=1)
-    c.wait_heartbeat(timeout=2)
-    c.advance(5)
-    if profile == "ardupilot":
-        c.set_mode("GUIDED")
-        c.advance(0.2)
-    c.arducopter_arm()
-    c.advance(0.5)
-    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
-                            20.0 if profile == "ardupilot" else 508.0)
-    c.advance(15)
-    return c
-
-
 def run_sensor(profile: str, unit: str, kind: str, observe_s: float = 30.0, sim_params=None) -> dict:
     """One sensor fault at 20 m: what the vehicle says and does (vehicle time)."""
-    c = hover_realistic(profile)
+    c = hover(profile, sensors="realistic", boot_s=5.0)
     s = c._session
     t0 = c.time_s
     start = c.truth.position_ned_m
