@@ -41,6 +41,12 @@ from mavquad.transports.base import Link
 MAX_LAG_S = 0.25          # wall seconds behind schedule before the clock is re-anchored
 POLL_BEHIND_S = 0.0005    # while behind, poll sockets at least this often [wall s]
 POLL_PERIOD_US = 4000     # the endpoint's poll() between receptions: 250 Hz of vehicle time
+# The streams' output is flushed before the loop waits, or at least this often while it runs
+# behind (faster than real time): a packing link (the ardupilot profile's UDP, udp.py) then
+# sends one datagram per peer per millisecond of wall time instead of one per poll, and at
+# 40x a sendto on this VM's loopback costs more than the messages in it.  Answers to
+# received messages are flushed at once.
+FLUSH_BEHIND_NS = 1_000_000
                           # (streams are <= 50 Hz; a received message is answered at once)
 MIN_WAIT_NS = 30_000      # a tick due sooner than this runs now: a select() sleep costs more
                           # than it saves (at 40x a tick is 25 us); measured +25 % held speed
@@ -342,10 +348,16 @@ class RunLoop:
         ticks = 0
         late_sum_ns = 0
         late_max_ns = 0
+        unflushed = False                     # stream output not yet flushed
+        last_flush_ns = wall0_ns
         while not (self.stop_requested or should_stop()):
             now_ns = mono()
             deadline_ns = pacer.deadline_ns(next_tick_us)
             early_ns = deadline_ns - now_ns
+            if unflushed and (early_ns > MIN_WAIT_NS or now_ns - last_flush_ns >= FLUSH_BEHIND_NS):
+                self._flush()                 # before waiting, or a millisecond on
+                unflushed = False
+                last_flush_ns = now_ns
             if early_ns > MIN_WAIT_NS or now_ns - last_poll_ns >= poll_behind_ns:
                 timeout_s = early_ns * 1e-9 if early_ns > MIN_WAIT_NS else 0.0
                 if ticks != tokens_ticks:          # earned since the last wake
@@ -409,7 +421,9 @@ class RunLoop:
                 continue
             next_poll_us = vehicle.t_us + POLL_PERIOD_US
             if poll():                         # every POLL_PERIOD_US, not every tick
-                self._flush()
+                unflushed = True               # flushed at the top of the loop
+        if unflushed:
+            self._flush()
         stats.ticks += ticks
         stats.input_s += input_ns * 1e-9
         stats.late_sum_us += late_sum_ns / 1000.0
