@@ -56,12 +56,15 @@ class LockstepConnection(mavutil.mavfile):
                  dialect: str | None = None,
                  blocking_limit_s: float = DEFAULT_BLOCKING_LIMIT_S) -> None:
         from mavquad.host.lockstep import LockstepLoop
-        from mavquad.host.session import Session, SessionError
+        from mavquad.host.session import RUN_SENSORS, Session, SessionError
         from mavquad.transports.memory import MemoryLink
 
         check_profile(profile)
         home = check_home(home)
         check_sensors(sensors)
+        chosen = sensors is not None
+        if not chosen and isinstance(params, Mapping) and params.get("SIM_SENSORS") in (0, 1):
+            sensors = ("ideal", "realistic")[int(params["SIM_SENSORS"])]   # as in a --params file
         if dialect is not None:
             mavutil.set_dialect(dialect)          # as mavutil.mavlink_connection(dialect=)
         self._link = MemoryLink(sysid)
@@ -70,14 +73,16 @@ class LockstepConnection(mavutil.mavfile):
             self._session = Session([self._link], profile=profile, home=home,
                                     params_path=params_path, seed=seed, sysid=sysid,
                                     log_dir=os.fspath(log_dir) if log_dir else None,
-                                    log=lambda text: None, loop_cls=LockstepLoop, sensors=sensors)
+                                    log=lambda text: None, loop_cls=LockstepLoop, sensors=sensors,
+                                    sensors_default=RUN_SENSORS)
         except SessionError as e:
             raise ValueError(str(e)) from None
         if isinstance(params, Mapping):
             from firmware_sim.params import ParamError
             try:
                 for name, value in params.items():
-                    self._session.params.set(name, value)
+                    if not (chosen and name == "SIM_SENSORS"):     # sensors= wins, as --sensors
+                        self._session.params.set(name, value)
             except ParamError as e:
                 self._session.close()
                 raise ValueError(f"params: {e}") from None
@@ -124,6 +129,12 @@ class LockstepConnection(mavutil.mavfile):
     def time_s(self) -> float:
         """Vehicle time since boot [s]."""
         return self._session.vehicle.t_us * 1e-6
+
+    @property
+    def sensors(self) -> str:
+        """What the cascade flies on: "realistic" or "ideal" (SIM_SENSORS at start or at
+        the last reboot)."""
+        return self._session.sensors
 
     @property
     def truth(self) -> Truth:
@@ -267,8 +278,9 @@ def connect(*, profile: str = "ardupilot", seed: int = 0,
     profile: "ardupilot" or "px4".  seed: the plant's noise (wind turbulence).
     params: a parameter file (.parm or QGC .params, loaded, and saved on change as
     `mavquad run --params` does) or a {name: value} mapping set before the first tick.
-    sensors: "ideal" (the cascade flies on the true state, the default) or "realistic"
-    (sensor noise and the estimator, docs/TESTING.md).
+    sensors: "realistic" (sensor noise and the estimator, as `mavquad run` and SITL; the
+    default, over a SIM_SENSORS in `params`) or "ideal" (the cascade flies on the true
+    state: positions to the centimetre; docs/TESTING.md, "Sensors").
     Other keywords: sysid, log_dir (a .tlog there), source_system, source_component,
     dialect, blocking_limit_s (see LockstepConnection)."""
     return LockstepConnection(profile=profile, seed=seed, home=home, params=params, **kwargs)

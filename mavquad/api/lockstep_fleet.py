@@ -30,7 +30,7 @@ class LockstepFleet(Sequence):
         from mavquad.host.fleet import FleetSession
         from mavquad.host.instances import FleetError, layout_fleet
         from mavquad.host.lockstep import LockstepLoop
-        from mavquad.host.session import DEFAULT_HOME, SessionError
+        from mavquad.host.session import DEFAULT_HOME, RUN_SENSORS, SessionError
         from mavquad.transports.memory import MemoryLink
 
         check_profile(profile)
@@ -51,7 +51,7 @@ class LockstepFleet(Sequence):
         try:
             self._session = FleetSession(members, links, profile=profile, seed=seed,
                                          log=lambda text: None, loop_cls=LockstepLoop,
-                                         sensors=sensors)
+                                         sensors=sensors, sensors_default=RUN_SENSORS)
         except SessionError as e:
             raise ValueError(str(e)) from None
         loop = self._session.loop

@@ -19,6 +19,9 @@ DEFAULT_LINKS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
 # PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m].
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
 RESERVED_SYSIDS = (0, 245, 255)      # broadcast, MAVSDK, QGC/MAVProxy
+# run's sensors without --sensors or a SIM_SENSORS in --params (host/session.py RUN_SENSORS,
+# repeated here so that a bad option is answered before the vehicle's modules are imported)
+RUN_SENSORS = "realistic"
 
 
 def _parse_home(text: str) -> tuple[float, float, float]:
@@ -103,10 +106,12 @@ def _console_to_stderr(quiet: bool) -> None:
                    "FILE.signing, else kept in memory only] (docs/SIGNING.md)")
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
               help="seed of the plant's and the sensors' noise")
-@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default="ideal", show_default=True,
+@click.option("--sensors", type=click.Choice(["ideal", "realistic"]), default=None,
               help="realistic: noisy IMU, GPS, baro and compass and the firmware's estimator, as SITL "
-                   "(arming waits about 1 s for it); ideal: the controllers fly on the true state. "
-                   "Sets SIM_SENSORS")
+                   "(arming waits about 1.2 s for it; hover holds about 0.14 m RMS); ideal: the "
+                   "controllers fly on the true state, to the centimetre (the paper's experiment). "
+                   "Sets SIM_SENSORS, over a SIM_SENSORS in --params [default: the --params file's "
+                   "SIM_SENSORS, else realistic]")
 @click.option("--log", "log_dir", type=click.Path(file_okay=False), default=None,
               help="write a .tlog of every message sent and received into this directory")
 @click.option("--count", type=int, default=1, show_default=True, metavar="N",
@@ -140,7 +145,9 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
 
     The vehicle starts landed and disarmed at home and speaks MAVLink 2 as sysid/compid
     N/1. With no --link it sends to 127.0.0.1:14550 (QGroundControl) and 127.0.0.1:14540
-    (MAVSDK), as PX4 SITL does. On exit it saves the parameters (--params) and closes the
+    (MAVSDK), as PX4 SITL does. It flies on realistic sensors and the estimator, as SITL
+    does (arm once the estimator has settled, about 1.2 s after start); --sensors ideal
+    flies on the true state. On exit it saves the parameters (--params) and closes the
     log and the sockets.
 
     \b
@@ -169,7 +176,8 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
         from mavquad.host.session import Session
         return Session(opened, speed=speed, sysid=sysid, profile=profile, home=home,
                        params_path=params_path, seed=seed, log_dir=log_dir,
-                       mission_path=mission_path, signing_path=signing_path, sensors=sensors)
+                       mission_path=mission_path, signing_path=signing_path, sensors=sensors,
+                       sensors_default=RUN_SENSORS)
     _serve(build, opened, stats_out)
 
 
@@ -206,7 +214,7 @@ def _serve(build, opened_links, stats_out: bool) -> None:
 
 
 def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, seed, log_dir,
-               count, instance, spacing_m, layout, port_step, stats_out, sensors="ideal",
+               count, instance, spacing_m, layout, port_step, stats_out, sensors=None,
                limits=None):
     """--count / --instance: lay the fleet out (one line per problem), open every vehicle's
     links, serve them in one loop (one vehicle: the plain Session with instance I's
@@ -253,9 +261,10 @@ def _run_fleet(links, speed, sysid, profile, home, params_path, mission_path, se
             m = members[0]
             return Session(opened[0], speed=speed, sysid=m.sysid, profile=profile,
                            home=m.home, params_path=m.params_path, seed=seed,
-                           log_dir=m.log_dir, mission_path=mission_path, sensors=sensors)
+                           log_dir=m.log_dir, mission_path=mission_path, sensors=sensors,
+                           sensors_default=RUN_SENSORS)
         return FleetSession(members, opened, profile=profile, speed=speed, seed=seed,
-                            sensors=sensors, mission_path=mission_path)
+                            sensors=sensors, sensors_default=RUN_SENSORS, mission_path=mission_path)
     _serve(build, [link for mine in opened for link in mine], stats_out)
 
 

@@ -114,12 +114,14 @@ class FleetSession:
     concatenation of all (the loop's list).  Each vehicle's plant and sensor noise is
     seeded with `seed + k`, so vehicles differ and the fleet is deterministic for a seed.
     sensors: "ideal" or "realistic" for every vehicle (each reads its own plant, which the
-    batch physics keeps current)."""
+    batch physics keeps current); None: each vehicle's --params SIM_SENSORS, else
+    `sensors_default` (as VehicleAssembly)."""
 
     def __init__(self, members: Sequence[Member], links_per_member: Sequence[Sequence], *,
                  profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,
                  mission_path=None, log=None, loop_cls: type[RunLoop] = RunLoop,
-                 batch_min: int = BATCH_MIN_VEHICLES, sensors: str | None = None):
+                 batch_min: int = BATCH_MIN_VEHICLES, sensors: str | None = None,
+                 sensors_default: str | None = None):
         self.members = list(members)
         self.links = [link for links in links_per_member for link in links]
         self.profile = profile
@@ -128,7 +130,8 @@ class FleetSession:
         for k, m in enumerate(self.members):
             self.vehicles.append(VehicleAssembly(
                 sysid=m.sysid, profile=profile, home=m.home, params_path=m.params_path,
-                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path, sensors=sensors))
+                seed=seed + k, log_dir=m.log_dir, mission_path=mission_path, sensors=sensors,
+                sensors_default=sensors_default))
         ids = [[link.link_id for link in links] for links in links_per_member]
         self.consoles = [Console(list(links), v.commander, who=f"sysid {v.sysid}: ")
                          for v, links in zip(self.vehicles, links_per_member)]
@@ -167,7 +170,7 @@ class FleetSession:
         lines = [f"fleet of {len(self.vehicles)}, profile {self.profile}, speed {self.speed:g}x, "
                  f"physics batched for {self.stepper.physics.batched} of {len(self.vehicles)}"]
         for m, v, links in zip(self.members, self.vehicles, self._links_by_member()):
-            lines.append(f"vehicle sysid {v.sysid} (instance {m.instance}), home "
+            lines.append(f"vehicle sysid {v.sysid} (instance {m.instance}), sensors {v.sensors}, home "
                          f"{v.home[0]:.7f},{v.home[1]:.7f},{v.home[2]:g} m")
             lines += [f"vehicle {v.sysid} link {link.describe()}" for link in links]
             lines += [f"vehicle {v.sysid}: {w}" for w in v.warnings]

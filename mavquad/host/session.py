@@ -42,6 +42,11 @@ from mavquad.sim.vehicle import DEFAULT_PHYSICS_HZ, Vehicle, build_sensors, casc
 
 # PX4 SITL's default home (Zurich, Irchel park): lat, lon [deg], altitude AMSL [m]
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)
+# The sensors `mavquad run` flies on when neither --sensors nor a SIM_SENSORS in --params
+# says (and so the API's Vehicle, Fleet, connect and connect_fleet): the sensor models and
+# the estimator, as SITL flies on its simulated sensors and EKF.  `sim`, `paper` and `tune`
+# fly on the truth (the paper's experiment); so does a bare VehicleAssembly/Session.
+RUN_SENSORS = "realistic"
 # the QGC .params header's "# Stack:" line, as QGroundControl names the firmware
 STACK_NAMES = {"ardupilot": "ArduPilot", "px4": "PX4 Pro"}
 # the signing timestamp is saved when it is this far past the saved one, and at exit (the
@@ -73,14 +78,18 @@ class VehicleAssembly:
     home: (lat, lon, alt AMSL); None: a .plan mission's plannedHomePosition (where QGC
     planned the take-off), else DEFAULT_HOME.  log_dir: the directory of its .tlog (created
     if missing, its parent must exist).  sensors: "ideal" or "realistic" sets SIM_SENSORS
-    (over a --params file's value); None keeps the parameter (default 0, ideal).
+    (over a --params file's value); None keeps a SIM_SENSORS the --params file holds, else
+    sets `sensors_default` (`mavquad run` and the API pass RUN_SENSORS), else keeps the
+    parameter's default (0, ideal).  `sensors_from` says which: "chosen", "file",
+    "default" or "parameter".
     signing_path: the signing state file (io/signing_file.py); None: FILE.signing beside
     params_path, else in memory only; the host hands the vehicle's SigningGuard to its
     links with use_links()."""
 
     def __init__(self, *, sysid: int = 1, profile: str = "ardupilot", home=None,
                  params_path=None, seed: int = 0, log_dir=None, mission_path=None,
-                 sensors: str | None = None, signing_path=None):
+                 sensors: str | None = None, signing_path=None,
+                 sensors_default: str | None = None):
         self.warnings: list[str] = []
         self.report_error = _report_to_stderr   # the loop's reporter, once there is one
         self.log_line = _line_to_stderr         # the loop's log, once there is one
@@ -116,13 +125,7 @@ class VehicleAssembly:
                 raise SessionError(f"--log {log_dir}: {e.strerror or e}") from None
             except ValueError as e:
                 raise SessionError(f"--log {e}") from None
-        if sensors is not None:
-            if sensors not in SENSOR_MODES:
-                raise SessionError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {sensors!r}")
-            dirty = self.param_file.dirty if self.param_file is not None else False
-            self.params.set("SIM_SENSORS", SENSOR_MODES.index(sensors))
-            if self.param_file is not None:
-                self.param_file.dirty = dirty   # a command-line choice is no change to save
+        self._choose_sensors(sensors, sensors_default)
         self.seed = seed
         self.rng = np.random.default_rng(seed)
         self.plant = Plant(TABLE_3_1, PlantConfig(), self.rng)
@@ -229,6 +232,29 @@ class VehicleAssembly:
         except OSError as e:
             self.report_error("mission save", e)
 
+    def _choose_sensors(self, sensors: str | None, default: str | None) -> None:
+        """SIM_SENSORS at start: `sensors` (the --sensors flag, the API's sensors=) over the
+        --params file's SIM_SENSORS, over `default` (run's RUN_SENSORS), over the table."""
+        for given in (sensors, default):
+            if given is not None and given not in SENSOR_MODES:
+                raise SessionError(f"sensors must be one of {', '.join(SENSOR_MODES)}, got {given!r}")
+        in_file = self.param_file is not None and "SIM_SENSORS" in self.param_file.loaded
+        if sensors is not None:
+            choice, self.sensors_from = sensors, "chosen"
+        elif in_file:
+            choice, self.sensors_from = None, "file"
+            self.warnings.append(f"sensors {SENSOR_MODES[int(self.params['SIM_SENSORS'])]}: "
+                                 f"SIM_SENSORS in {self.param_file.path} (--sensors overrides it)")
+        elif default is not None:
+            choice, self.sensors_from = default, "default"
+        else:
+            choice, self.sensors_from = None, "parameter"
+        if choice is not None:
+            dirty = self.param_file.dirty if self.param_file is not None else False
+            self.params.set("SIM_SENSORS", SENSOR_MODES.index(choice))
+            if self.param_file is not None:
+                self.param_file.dirty = dirty   # a start-up choice is no change to save
+
     @property
     def sensors(self) -> str:
         """The sensors flown: "ideal" or "realistic" (SIM_SENSORS at start or the last reboot)."""
@@ -306,10 +332,11 @@ class Session(VehicleAssembly):
     def __init__(self, links, *, speed: float = 1.0, sysid: int = 1, profile: str = "ardupilot",
                  home=None, params_path=None, seed: int = 0,
                  log_dir=None, log=None, mission_path=None, loop_cls: type[RunLoop] = RunLoop,
-                 sensors: str | None = None, signing_path=None):
+                 sensors: str | None = None, signing_path=None,
+                 sensors_default: str | None = None):
         super().__init__(sysid=sysid, profile=profile, home=home, params_path=params_path,
                          seed=seed, log_dir=log_dir, mission_path=mission_path, sensors=sensors,
-                         signing_path=signing_path)
+                         signing_path=signing_path, sensors_default=sensors_default)
         self.links = links
         self.use_links(links)
         self.console = Console(links, self.autopilot.commander)

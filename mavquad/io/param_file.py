@@ -172,6 +172,7 @@ class ParamFile:
         self.sysid, self.stack = sysid, stack
         self.format = pf.QGC if self.path.suffix.lower() == ".params" else pf.PARM
         self.extra: list[pf.Entry] = []       # rows of names the vehicle does not have
+        self.loaded: set[str] = set()         # the names whose value load() took from the file
         self.kept_aside: Path | None = None
         self.dirty = not self.path.exists()   # a new file is written at once
         self._last_save = float("-inf")
@@ -192,6 +193,8 @@ class ParamFile:
         parsed = parse_param_file(self.path)
         self.format = parsed.format
         more, refused, self.extra = _apply(self.store, parsed, self.sysid)
+        self.loaded = {e.name for e in parsed.entries if e.component == 1 and e.name in self.store
+                       and self.store[e.name] == e.value}
         warnings += more
         if refused:
             try:
