@@ -1,4 +1,4 @@
-"""Black-box: `mavquad run --sensors realistic` with the clients' own readiness checks:
+"""Black-box: `mavquad run` on its default sensors (realistic, as SITL) with the clients' own readiness checks:
 MAVSDK's health (is_global_position_ok, is_home_position_ok: health_all_ok) and DroneKit's
 is_armable become true within a few seconds of vehicle time, and the usual flow (arm,
 take-off, land) works on the estimator.  A pymavlink observer on a second link records
@@ -63,7 +63,7 @@ sdk.destroy()
 def test_mavsdk_health_arm_takeoff_land_on_realistic_sensors(profile):
     port = free_udp_port()
     rp = RunProcess("--link", f"udpout:127.0.0.1:{port}", "--link", "udpin:127.0.0.1:0",
-                    "--profile", profile, "--speed", "2", "--sensors", "realistic", "--seed", "7")
+                    "--profile", profile, "--speed", "2", "--seed", "7")     # run's default sensors
     obs = Observer(rp.port(1))
     try:
         out = subprocess.run([sys.executable, "-c", MAVSDK_SESSION, f"udpin://127.0.0.1:{port}"],
@@ -111,7 +111,7 @@ v.close()
 @pytest.mark.skipif(importlib.util.find_spec("dronekit") is None, reason="dronekit2 is not installed")
 def test_dronekit_is_armable_and_takes_off_on_realistic_sensors():
     rp = RunProcess("--link", "tcpin:127.0.0.1:0", "--link", "udpin:127.0.0.1:0", "--speed", "2",
-                    "--sensors", "realistic", "--seed", "8")
+                    "--sensors", "realistic", "--seed", "8")      # the flag, as the default
     obs = Observer(rp.port(1))
     try:
         out = subprocess.run([sys.executable, "-c", DRONEKIT_SESSION, f"tcp:127.0.0.1:{rp.port(0)}"],
@@ -125,3 +125,30 @@ def test_dronekit_is_armable_and_takes_off_on_realistic_sensors():
     finally:
         obs.close()
         rp.stop()
+
+
+def _banner(rp) -> list[str]:
+    return [line for line in rp.stderr_lines if "sensors" in line]
+
+
+def test_the_banner_names_the_sensors_and_which_choice_won(tmp_path):
+    """run's default is realistic; a SIM_SENSORS in --params wins over it (named in the
+    banner); --sensors wins over the file, which it does not rewrite."""
+    parm = tmp_path / "v.parm"
+    parm.write_text("SIM_SENSORS 0\n")
+    cases = [((), "sensors realistic", False),
+             (("--params", str(parm)), "sensors ideal", True),
+             (("--params", str(parm), "--sensors", "realistic"), "sensors realistic", False),
+             (("--sensors", "ideal"), "sensors ideal", False)]
+    for args, want, named in cases:
+        with RunProcess("--link", "udpin:127.0.0.1:0", "--quiet", *args) as rp:
+            assert rp.alive(), rp.stderr
+            lines = _banner(rp)
+        assert want in lines[0], (args, rp.stderr)
+        assert any(f"SIM_SENSORS in {parm}" in line for line in lines) == named, (args, rp.stderr)
+        assert parm.read_text() == "SIM_SENSORS 0\n", args        # a start-up choice is not saved
+    with RunProcess("--count", "2", "--link", "udpin:127.0.0.1:0", "--quiet",
+                    banner_timeout_s=30) as rp:
+        assert rp.alive(), rp.stderr
+        vehicles = [line for line in _banner(rp) if line.startswith("mavquad: vehicle sysid")]
+    assert len(vehicles) == 2 and all("sensors realistic" in line for line in vehicles), rp.stderr

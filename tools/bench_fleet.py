@@ -11,7 +11,12 @@ asserted):
 3. --physics: the plant's cost per vehicle step, scalar Plant vs the fleet's numpy batch,
    at N = 1 .. 200 (where batching pays: mavquad.sim.fleet_physics.BATCH_MIN_VEHICLES).
 
+Sensors: the fleet flies on `--sensors realistic` (run's default: every vehicle its own
+sensor models and estimator), or on each of a list, one after the other in the same run
+(`--sensors ideal,realistic`: the two costs side by side, under the same machine load).
+
 Usage: python tools/bench_fleet.py [--counts 1,10,50,100] [--seconds S] [--no-search] [--hover]
+                                   [--sensors realistic|ideal|ideal,realistic]
                                    [--processes P] [--physics] [--profile px4|ardupilot]
 """
 from __future__ import annotations
@@ -111,7 +116,8 @@ class Station:
         self.sock.close()
 
 
-def fleet_run(n: int, seconds: float, profile: str, hover: bool = False, processes: int = 1) -> dict:
+def fleet_run(n: int, seconds: float, profile: str, hover: bool = False, processes: int = 1,
+              sensors: str = "realistic") -> dict:
     """N vehicles at 1x for `seconds` of wall time after start-up, telemetry to one station
     (hover: every vehicle armed and hovering first); processes > 1 splits the fleet over
     that many `mavquad run --count` processes (--instance offsets: sysids stay 1..N), one
@@ -124,7 +130,7 @@ def fleet_run(n: int, seconds: float, profile: str, hover: bool = False, process
     for count in share:
         procs.append(RunProcess("--count", str(count), "--instance", str(first), "--profile", profile,
                                 "--quiet", "--stats", "--link", f"udpout:127.0.0.1:{port}",
-                                "--port-step", "0", banner_timeout_s=120))
+                                "--port-step", "0", "--sensors", sensors, banner_timeout_s=120))
         first += count
     try:
         for proc in procs:
@@ -165,12 +171,12 @@ def held(r: dict) -> bool:
 
 
 def largest_held(lo: int, hi: int, seconds: float, profile: str, hover: bool,
-                 processes: int = 1) -> tuple[int, list]:
+                 processes: int = 1, sensors: str = "realistic") -> tuple[int, list]:
     """Bisection for the largest N held at 1x, given lo held and hi not."""
     tried = []
     while hi - lo > max(1, lo // 20):
         mid = (lo + hi) // 2
-        r = fleet_run(mid, seconds, profile, hover, processes)
+        r = fleet_run(mid, seconds, profile, hover, processes, sensors)
         tried.append(r)
         print(f"  N = {mid}: factor {r['factor']:.3f}, slips {r['slips']}", flush=True)
         lo, hi = (mid, hi) if held(r) else (lo, mid)
@@ -220,6 +226,9 @@ def main() -> None:
     ap.add_argument("--hover", action="store_true",
                     help="every vehicle armed and hovering (else landed) while measured")
     ap.add_argument("--physics", action="store_true", help="only the plant's scalar/batch costs")
+    ap.add_argument("--sensors", default="realistic", metavar="LIST",
+                    help="what the fleet flies on: realistic (run's default), ideal, or a list "
+                         "measured one after the other, e.g. ideal,realistic [realistic]")
     args = ap.parse_args()
     if args.physics:
         print("plant step per vehicle [us]: N, scalar, batched")
@@ -227,14 +236,22 @@ def main() -> None:
             print(f"  {n:4d}  {scalar:6.2f}  {batched:6.2f}")
         return
     counts = [int(c) for c in args.counts.split(",")]
+    choices = [x.strip() for x in args.sensors.split(",") if x.strip()]
+    if not choices or any(x not in ("ideal", "realistic") for x in choices):
+        ap.error(f"--sensors {args.sensors!r}: ideal, realistic or a list of them")
+    for sensors in choices:
+        measure(counts, args, sensors)
+
+
+def measure(counts: list[int], args, sensors: str) -> None:
     print(f"fleet at --speed 1 in {args.processes} process(es), "
-          f"{'hovering' if args.hover else 'landed'}, profile {args.profile}, "
+          f"{'hovering' if args.hover else 'landed'}, profile {args.profile}, sensors {sensors}, "
           "default telemetry to one station, "
           f"{args.seconds:g} s measured per run (2 cores; numbers move with other load)")
     print("   N  factor  slips  late_p99_us  cpu_us/vehicle_s  cpu_share  station_pkts/s")
     results = []
     for n in counts:
-        r = fleet_run(n, args.seconds, args.profile, args.hover, args.processes)
+        r = fleet_run(n, args.seconds, args.profile, args.hover, args.processes, sensors)
         results.append(r)
         print(f"{n:4d}  {r['factor']:6.3f}  {r['slips']!s:>5}  {r['late_p99_us']!s:>11}  "
               f"{r['cpu_us_per_vehicle_s']:16.0f}  {r['cpu_share']:9.2f}  {r['station_pkts_s']:14.0f}",
@@ -244,11 +261,12 @@ def main() -> None:
     ok = [r["n"] for r in results if held(r)]
     bad = [r["n"] for r in results if not held(r)]
     if not bad:
-        print(f"largest fleet held at 1x: at least {max(counts)} (every count held)")
+        print(f"largest fleet held at 1x ({sensors}): at least {max(counts)} (every count held)")
         return
     lo = max([n for n in ok if n < min(bad)], default=1)
-    best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover, args.processes)
-    print(f"largest fleet held at 1x: {best} vehicles")
+    best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover, args.processes,
+                           sensors)
+    print(f"largest fleet held at 1x ({sensors}): {best} vehicles")
 
 
 if __name__ == "__main__":

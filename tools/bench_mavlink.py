@@ -14,11 +14,15 @@ section 3, for both trees in the same run, their runs interleaved (base, this, b
 second (user + system, from /proc: less sensitive than wall time to other load on the
 machine), medians and the ratio this / base.
 
-With --this-args '--sensors realistic' this tree's runs fly on the sensors and the estimator
-(the issue 11 cost figure: against the tree before it).
+Sensors: every run flies on `--sensors realistic` (run's default since issue 11: the sensor
+models and the estimator), or on what --sensors says (ideal: the true state, the cheaper
+loop).  With --against each tree runs on its own default unless --this-args says more: a
+base from before issue 11 flies ideal, so '--this-args "--sensors ideal"' compares like with
+like, and the default compares this tree's realistic run with the old ideal one (the issue
+11 cost figure).
 
-Usage: python tools/bench_mavlink.py [--quick] [--commands N] [--against DIR [--reps N]
-       [--this-args ARGS]]
+Usage: python tools/bench_mavlink.py [--quick] [--commands N] [--sensors ideal|realistic]
+       [--against DIR [--reps N] [--this-args ARGS]]
 """
 from __future__ import annotations
 
@@ -55,13 +59,13 @@ def _client(port: int, sysid: int = 255):
     raise RuntimeError("no heartbeat")
 
 
-def first_heartbeat(runs: int) -> list[float]:
+def first_heartbeat(runs: int, extra: tuple = ()) -> list[float]:
     times = []
     for _ in range(runs):
         port = free_udp_port()
         station = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="all")
         t0 = time.monotonic()
-        proc = subprocess.Popen(run_command("--link", f"udpout:127.0.0.1:{port}"),
+        proc = subprocess.Popen(run_command("--link", f"udpout:127.0.0.1:{port}", *extra),
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
         m = station.recv_match(type="HEARTBEAT", blocking=True, timeout=10)
@@ -81,8 +85,8 @@ def _wait_ack(c, cmd: int, timeout: float = 2.0):
     return None
 
 
-def ack_latency(n: int) -> list[float]:
-    with RunProcess("--link", "udpin:127.0.0.1:0") as rp:
+def ack_latency(n: int, extra: tuple = ()) -> list[float]:
+    with RunProcess("--link", "udpin:127.0.0.1:0", *extra) as rp:
         c = _client(rp.port(0))
         cmd = mavlink.MAV_CMD_REQUEST_MESSAGE
         lat = []
@@ -218,11 +222,11 @@ def compare(against: str, reps: int, wall_s: float, this_args: tuple = ()) -> No
                   f"this {[round(x, 1) for x in d['this']]}")
 
 
-def max_speed(flying: bool, speeds, wall_s: float):
+def max_speed(flying: bool, speeds, wall_s: float, extra: tuple = ()):
     best = None
     rows = []
     for s in speeds:
-        f, st = achieved_factor(s, flying, wall_s)
+        f, st = achieved_factor(s, flying, wall_s, extra=extra)
         rows.append((s, f, st.get("late_p99_us"), st.get("slips")))
         if f == f and f >= 0.95 * s:
             best = (s, f)
@@ -231,8 +235,8 @@ def max_speed(flying: bool, speeds, wall_s: float):
     return best, rows
 
 
-def lateness_three_clients(wall_s: float) -> dict:
-    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--link", "tcpin:127.0.0.1:0", "--stats")
+def lateness_three_clients(wall_s: float, extra: tuple = ()) -> dict:
+    rp = RunProcess("--link", "udpin:127.0.0.1:0", "--link", "tcpin:127.0.0.1:0", "--stats", *extra)
     try:
         clients = [_client(rp.port(0), 255), _client(rp.port(0), 254),
                    mavutil.mavlink_connection(f"tcp:127.0.0.1:{rp.port(1)}", source_system=253,
@@ -268,39 +272,44 @@ def _pct(xs, q):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, shorter windows")
+    ap.add_argument("--sensors", choices=["ideal", "realistic"], default="realistic",
+                    help="what every run flies on (without --against) [realistic: run's default]")
     ap.add_argument("--commands", type=int, default=200)
     ap.add_argument("--against", metavar="DIR", help="compare section 3 with this checkout")
     ap.add_argument("--reps", type=int, default=3, help="runs per tree with --against")
     ap.add_argument("--this-args", default="", metavar="ARGS",
-                    help="with --against: extra `run` arguments for this tree, e.g. '--sensors realistic'")
+                    help="with --against: extra `run` arguments for this tree, e.g. '--sensors ideal' "
+                         "(each tree otherwise flies on its own default: this one realistic)")
     args = ap.parse_args()
     window = 3.0 if args.quick else 6.0
     if args.against:
         compare(args.against, args.reps, window, tuple(args.this_args.split()))
         return
 
-    hb = first_heartbeat(3 if args.quick else 5)
+    extra = ("--sensors", args.sensors)
+    print(f"mavquad run --sensors {args.sensors}")
+    hb = first_heartbeat(3 if args.quick else 5, extra)
     print(f"first HEARTBEAT after start: median {statistics.median(hb) * 1000:.0f} ms, "
           f"max {max(hb) * 1000:.0f} ms over {len(hb)} starts")
 
-    lat = ack_latency(args.commands)
+    lat = ack_latency(args.commands, extra)
     print(f"COMMAND_LONG -> COMMAND_ACK at 1x: median {statistics.median(lat) * 1000:.2f} ms, "
           f"p99 {_pct(lat, 0.99) * 1000:.2f} ms, max {max(lat) * 1000:.2f} ms "
           f"over {len(lat)} commands")
 
     speeds = (10, 20, 30, 40, 50, 60, 80, 100, 150, 200)
     for flying in (False, True):
-        best, rows = max_speed(flying, speeds, window)
+        best, rows = max_speed(flying, speeds, window, extra)
         what = "hovering at 5 m" if flying else "landed"
         for s, f, p99, slips in rows:
             print(f"  {what}: --speed {s:g} -> achieved {f:.1f}x (tick lateness p99 "
                   f"{p99} us, slips {slips})")
         print(f"real-time factor held ({what}, default streams, one client): "
               + (f"{best[1]:.1f}x at --speed {best[0]:g}" if best else "below 10x"))
-        ceiling, _ = achieved_factor(1000.0, flying, window)
+        ceiling, _ = achieved_factor(1000.0, flying, window, extra=extra)
         print(f"  {what}: --speed 1000 (flat out) -> achieved {ceiling:.1f}x")
 
-    st = lateness_three_clients(window * 2)
+    st = lateness_three_clients(window * 2, extra)
     print(f"tick lateness at 1x, three clients (2 UDP, 1 TCP), {st.get('wall_s')} s: "
           f"mean {st.get('late_mean_us')} us, p50 {st.get('late_p50_us')} us, "
           f"p99 {st.get('late_p99_us')} us, max {st.get('late_max_us')} us, "

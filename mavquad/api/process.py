@@ -93,9 +93,9 @@ class _Served:
         """The latest state the vehicle reported (source "telemetry"): LOCAL_POSITION_NED,
         ATTITUDE, GLOBAL_POSITION_INT and EXTENDED_SYS_STATE (on_ground) read on a side
         link of its own, at the stream rates (by default 5, 10, 5 and 1 Hz of vehicle
-        time; `t_s` is LOCAL_POSITION_NED's time_boot_ms); float32 on the wire, else equal
-        to the plant's state (the sensors are ideal).  The first call waits (up to 5 s of
-        wall time) for all four."""
+        time; `t_s` is LOCAL_POSITION_NED's time_boot_ms); float32 on the wire: the
+        estimate on realistic sensors (run's default), else (sensors="ideal") equal to the
+        plant's state.  The first call waits (up to 5 s of wall time) for all four."""
         with self._lock:
             if self._observer is None:
                 self._observer = _Observer(self._port_of(2))
@@ -114,7 +114,8 @@ class Vehicle(_Served):
     vehicle's own (names as in a --params file, docs/PARAMS.md).
     log_dir: write a .tlog there (`tlog_path`).  mission: a mission file loaded at start.
     sysid: the vehicle's MAVLink system id.  sensors: "ideal" or "realistic" (`mavquad run
-    --sensors`; None: its default).  extra_args: more `mavquad run` options.
+    --sensors`; None: run's default, realistic, unless `params` holds SIM_SENSORS).
+    extra_args: more `mavquad run` options.
     start: False to construct without starting (call `start()`)."""
 
     def __init__(self, profile: str = "ardupilot", speed: float = 1.0, seed: int = 0,

@@ -14,7 +14,9 @@ Fixtures (function scope, one vehicle per test):
 Options: `--mavquad-profile ardupilot|px4` (default ardupilot), `--mavquad-speed X` (the
 process vehicle's pace, default 1), `--mavquad-seed N`.  One test can ask for its own
 with the marker `@pytest.mark.mavquad(profile=, speed=, seed=, home=, params=, sensors=)`
-(the fleet: `count=`, `spacing_m=` instead of `params=`).
+(the fleet: `count=`, `spacing_m=` instead of `params=`).  The vehicles fly as `mavquad
+run` does, on realistic sensors and the estimator (arming waits about 1.2 s of vehicle
+time for it); `sensors="ideal"` in the marker flies them on the true state.
 
 Each vehicle writes a .tlog into the test's own temporary directory (pytest's
 tmp_path_factory: unique per test and per xdist worker; ports come from the vehicle's

@@ -14,8 +14,9 @@ class Truth:
     `source` says where it comes from: "plant" is the simulated physics itself (the
     lockstep connection reads it in process, exact); "telemetry" is the vehicle's own
     LOCAL_POSITION_NED, ATTITUDE and GLOBAL_POSITION_INT as a `mavquad.Vehicle` process
-    streams them (float32 on the wire, at the stream rates; equal to the plant's state at
-    that precision because mavquad's sensors are ideal)."""
+    streams them (float32 on the wire, at the stream rates): what the vehicle believes,
+    the estimator's solution on realistic sensors (run's default, within about 0.14 m RMS
+    of the plant), the plant's state to that precision with `sensors="ideal"`)."""
     t_s: float                                        # vehicle time since boot [s]
     position_ned_m: tuple[float, float, float]        # north, east, down about home [m]
     velocity_ned_m_s: tuple[float, float, float]      # [m/s]
