@@ -31,7 +31,9 @@ def test_vehicle_tcp_and_udp_clients_params_truth_and_stop(tmp_path):
             assert pv is not None and pv.param_value == 4.0
             t0 = v.truth
             assert t0.source == "telemetry" and t0.on_ground is True
-            assert t0.lat_deg == pytest.approx(46.0, abs=1e-6) and t0.alt_m == pytest.approx(500.0, abs=0.1)
+            # the estimate at boot on run's default realistic sensors: 4.5e-6 deg is 0.5 m,
+            # beyond the estimator's 0.13 m RMS (ideal sensors: the plant to float32)
+            assert t0.lat_deg == pytest.approx(46.0, abs=4.5e-6) and t0.alt_m == pytest.approx(500.0, abs=0.5)
             # take off with pymavlink: the truth side channel sees the climb
             assert c.recv_match(type="SYS_STATUS", blocking=True, timeout=10)
             c.recv_match(type="HEARTBEAT", blocking=True, timeout=5)

@@ -86,9 +86,10 @@ def test_guided_velocity_stream_stops_holds_position():
         # would give 0.2 + 0.8 m at 10x.
         coast = r["hold_a"][0] - r["n_stop"]
         assert 1.8 < coast < 4.0, (speed, coast)
-        # holding: still, at 5 m, not drifting
-        assert r["v_end"] < 0.1 and r["hold_a"][2] == pytest.approx(-5.0, abs=0.3)
-        assert _horizontal(r["hold_a"], r["hold_b"]) < 0.1
+        # holding: still, at 5 m, not drifting (on realistic sensors, run's default, the
+        # estimate's velocity noise is 0.07 m/s RMS: 0.3 m/s, against the 2 m/s it flew)
+        assert r["v_end"] < 0.3 and r["hold_a"][2] == pytest.approx(-5.0, abs=0.3)
+        assert _horizontal(r["hold_a"], r["hold_b"]) < 0.3
     # The hold point depends on when the last target landed in vehicle time: at 2 m/s a
     # client-side delay of 50 ms (one telemetry period at 20 Hz, or a few ms of wall time
     # at 10x) moves it 0.1 m; 0.5 m allows 250 ms of vehicle-time jitter.

@@ -172,8 +172,10 @@ def test_on_its_side_with_the_motors_fighting_is_not_landed():
 
 
 # --- whole vehicles, lockstep -----------------------------------------------------------------
-def _hover(profile, alt_m=20.0, **kwargs):
-    c = mavquad.connect(profile=profile, **kwargs)
+def _hover(profile, alt_m=20.0, sensors="ideal", **kwargs):
+    # the plant side: ideal sensors, so the crash checks, the lean angle and the hold see the
+    # true state (on realistic sensors a dead motor also upsets the estimator: its failsafe)
+    c = mavquad.connect(profile=profile, sensors=sensors, **kwargs)
     c.wait_heartbeat(timeout=2)
     c.advance(3)
     if profile == "ardupilot":
@@ -421,7 +423,7 @@ def test_ardupilot_ekf_failsafe_leaves_stabilize_alone():
 
 
 def test_sensor_injections_need_realistic_sensors_and_modelled_types():
-    c = mavquad.connect(profile="px4", params={"SYS_FAILURE_EN": 1})          # ideal sensors
+    c = mavquad.connect(profile="px4", sensors="ideal", params={"SYS_FAILURE_EN": 1})   # the refusal
     c.wait_heartbeat(timeout=2)
     result, texts = _inject_answer(c, L.FAILURE_UNIT_SENSOR_GPS, L.FAILURE_TYPE_OFF, 0)
     assert result == L.MAV_RESULT_UNSUPPORTED and texts == [

@@ -131,7 +131,9 @@ def test_take_off_goto_land_with_pymavlinks_own_helpers():
         assert t.position_ned_m[1] == pytest.approx(10.0, abs=0.4)
         assert t.lat_deg > 46.0 and t.lon_deg > 7.0 and t.alt_m == pytest.approx(510.0, abs=0.5)
         gp = c.messages["GLOBAL_POSITION_INT"]
-        assert gp.lat * 1e-7 == pytest.approx(t.lat_deg, abs=2e-6)
+        # the estimate (realistic sensors, run's default) against the plant: 5e-6 deg is
+        # 0.55 m, four times the estimator's 0.13 m RMS (a frame error would be metres)
+        assert gp.lat * 1e-7 == pytest.approx(t.lat_deg, abs=5e-6)
         c.set_mode("LAND")
         c.motors_disarmed_wait()                      # pymavlink's loop on wait_heartbeat
         assert c.truth.on_ground and c.truth.altitude_m == pytest.approx(0.0, abs=0.05)

@@ -325,12 +325,16 @@ def test_home_option_places_the_vehicle(vehicle):
     assert wait_vehicle_heartbeat(c) is not None
     gp = recv(c, "GLOBAL_POSITION_INT")
     assert gp is not None
-    assert gp.lat == pytest.approx(-353632610, abs=2) and gp.lon == pytest.approx(1491652300, abs=2)
-    assert gp.alt == pytest.approx(584000, abs=200) and abs(gp.relative_alt) < 200
+    # GLOBAL_POSITION_INT is the estimate on run's default realistic sensors: within 0.5 m
+    # (the estimator's error is 0.13 m RMS; 1e-7 deg of latitude is 1.1 cm, of longitude
+    # here 0.9 cm); HOME_POSITION is --home itself, to the centimetre
+    assert gp.lat == pytest.approx(-353632610, abs=45) and gp.lon == pytest.approx(1491652300, abs=55)
+    assert gp.alt == pytest.approx(584000, abs=500) and abs(gp.relative_alt) < 500
     c.target_system = 1
     assert command(c, mavlink.MAV_CMD_REQUEST_MESSAGE, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
     home = recv(c, "HOME_POSITION")
     assert home is not None and home.latitude == pytest.approx(-353632610, abs=2)
+    assert home.longitude == pytest.approx(1491652300, abs=2) and home.altitude == pytest.approx(584000, abs=10)
 
 
 def test_preflight_storage_saves_the_params_file(vehicle, tmp_path):

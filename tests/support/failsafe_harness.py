@@ -85,6 +85,8 @@ class Vehicle(Observer):
         self.home_amsl_m: float | None = None          # from GLOBAL_POSITION_INT
         self.lpos_log: list[tuple[float, float, float, float]] = []   # (t_s, n, e, d)
         self.acks: list = []
+        self.armable = False                             # SYS_STATUS's PREARM_CHECK health bit
+        self.sys_status_n = 0                            # SYS_STATUS messages seen
         self.param_values: dict[str, float] = {}
         self.gcs_heartbeat = True                        # send the 1 Hz GCS heartbeat
         self.gcs_heartbeat_t_s = 0.0                     # when the last one was sent
@@ -143,6 +145,9 @@ class Vehicle(Observer):
             self.home_amsl_m = (m.alt - m.relative_alt) / 1000.0
         elif kind == "COMMAND_ACK":
             self.acks.append(m)
+        elif kind == "SYS_STATUS":
+            self.armable = bool(m.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+            self.sys_status_n += 1
         elif kind == "PARAM_VALUE":
             value = m.param_value
             if self.profile == "px4" and m.param_type == mavlink.MAV_PARAM_TYPE_INT32:
@@ -280,8 +285,14 @@ class Vehicle(Observer):
         raise ScenarioFailed(f"{self.speed:g}x: mode {mode} not entered; {self.summary()}")
 
     def arm(self, vehicle_s: float = 8.0) -> None:
-        """Arm, retried while the pre-arm checks settle (vehicle time)."""
+        """Arm once SYS_STATUS reports the pre-arm checks passed (as a ground station's
+        "Ready to fly": on realistic sensors the estimator settles about 1.2 s after boot,
+        and an ARM sent before is refused with a text that would differ between speeds),
+        retried while they settle (vehicle time)."""
         t_end = self.t_s + vehicle_s
+        n0 = self.sys_status_n                           # a SYS_STATUS sent in the mode now
+        self.wait_for(lambda v: v.sys_status_n > n0 and v.armable, vehicle_s,
+                      "SYS_STATUS pre-arm checks passed")
         ack = None
         while self.t_s < t_end:
             ack = self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
