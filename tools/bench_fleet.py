@@ -178,7 +178,8 @@ def largest_held(lo: int, hi: int, seconds: float, profile: str, hover: bool,
         mid = (lo + hi) // 2
         r = fleet_run(mid, seconds, profile, hover, processes, sensors)
         tried.append(r)
-        print(f"  N = {mid}: factor {r['factor']:.3f}, slips {r['slips']}", flush=True)
+        print(f"  N = {mid} ({sensors}): factor {r['factor']:.3f}, slips {r['slips']} "
+              f"(load {os.getloadavg()[0]:.1f})", flush=True)
         lo, hi = (mid, hi) if held(r) else (lo, mid)
     return lo, tried
 
@@ -239,34 +240,31 @@ def main() -> None:
     choices = [x.strip() for x in args.sensors.split(",") if x.strip()]
     if not choices or any(x not in ("ideal", "realistic") for x in choices):
         ap.error(f"--sensors {args.sensors!r}: ideal, realistic or a list of them")
-    for sensors in choices:
-        measure(counts, args, sensors)
-
-
-def measure(counts: list[int], args, sensors: str) -> None:
     print(f"fleet at --speed 1 in {args.processes} process(es), "
-          f"{'hovering' if args.hover else 'landed'}, profile {args.profile}, sensors {sensors}, "
-          "default telemetry to one station, "
+          f"{'hovering' if args.hover else 'landed'}, profile {args.profile}, "
+          f"sensors {' and '.join(choices)} (rows interleaved), default telemetry to one station, "
           f"{args.seconds:g} s measured per run (2 cores; numbers move with other load)")
-    print("   N  factor  slips  late_p99_us  cpu_us/vehicle_s  cpu_share  station_pkts/s")
-    results = []
+    print("   N  sensors    factor  slips  late_p99_us  cpu_us/vehicle_s  cpu_share  station_pkts/s")
+    results = {s: [] for s in choices}
     for n in counts:
-        r = fleet_run(n, args.seconds, args.profile, args.hover, args.processes, sensors)
-        results.append(r)
-        print(f"{n:4d}  {r['factor']:6.3f}  {r['slips']!s:>5}  {r['late_p99_us']!s:>11}  "
-              f"{r['cpu_us_per_vehicle_s']:16.0f}  {r['cpu_share']:9.2f}  {r['station_pkts_s']:14.0f}",
-              flush=True)
+        for sensors in choices:
+            r = fleet_run(n, args.seconds, args.profile, args.hover, args.processes, sensors)
+            results[sensors].append(r)
+            print(f"{n:4d}  {sensors:9s}  {r['factor']:6.3f}  {r['slips']!s:>5}  {r['late_p99_us']!s:>11}  "
+                  f"{r['cpu_us_per_vehicle_s']:16.0f}  {r['cpu_share']:9.2f}  {r['station_pkts_s']:14.0f}  "
+                  f"(load {os.getloadavg()[0]:.1f})", flush=True)
     if args.no_search:
         return
-    ok = [r["n"] for r in results if held(r)]
-    bad = [r["n"] for r in results if not held(r)]
-    if not bad:
-        print(f"largest fleet held at 1x ({sensors}): at least {max(counts)} (every count held)")
-        return
-    lo = max([n for n in ok if n < min(bad)], default=1)
-    best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover, args.processes,
-                           sensors)
-    print(f"largest fleet held at 1x ({sensors}): {best} vehicles")
+    for sensors in choices:
+        ok = [r["n"] for r in results[sensors] if held(r)]
+        bad = [r["n"] for r in results[sensors] if not held(r)]
+        if not bad:
+            print(f"largest fleet held at 1x ({sensors}): at least {max(counts)} (every count held)")
+            continue
+        lo = max([n for n in ok if n < min(bad)], default=1)
+        best, _ = largest_held(lo, min(bad), args.seconds, args.profile, args.hover, args.processes,
+                               sensors)
+        print(f"largest fleet held at 1x ({sensors}): {best} vehicles", flush=True)
 
 
 if __name__ == "__main__":

@@ -352,7 +352,8 @@ class Fleet(Sequence):
     (sysids 1..n from instance 0, homes `spacing_m` apart due east of `home`), each with
     its own ports (`fleet[i].connection_string(...)`, as a Vehicle's); a context manager.
 
-    Keywords as `Vehicle`'s (profile, speed, seed, home, log_dir: each vehicle's tlog in
+    Keywords as `Vehicle`'s (profile, speed, seed, home, sensors: None is run's default,
+    realistic, every vehicle its own noise; log_dir: each vehicle's tlog in
     log_dir/vehicleK/), plus spacing_m and layout ("line" or "grid").  The fleet's plants
     step as one numpy batch once there are enough of them
     (mavquad.sim.fleet_physics.BATCH_MIN_VEHICLES)."""

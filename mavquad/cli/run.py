@@ -155,6 +155,7 @@ def run(links, speed, sysid, profile, home_text, params_path, mission_path, sign
       mavquad run --link udpin:127.0.0.1:14560          # pymavlink/MAVProxy udpout clients
       mavquad run --link tcpin:127.0.0.1:5760 --params vehicle.parm --log logs
       mavquad run --link /dev/ttyUSB0,57600 --profile px4
+      mavquad run --sensors ideal                       # on the true state, to the cm
     """
     # no --home: Session takes a .plan's plannedHomePosition, else DEFAULT_HOME
     given = click.get_current_context().get_parameter_source("home_text") != click.core.ParameterSource.DEFAULT
