@@ -6,7 +6,11 @@
 2. with --vehicle: the first HEARTBEAT of `mavquad.Vehicle()` (a `mavquad run` child)
    after the constructor was called, and the time until the context manager returns.
 
+The vehicles fly on `--sensors realistic` (connect()'s and run's default: the sensor models
+and the estimator), or on what --sensors says.
+
     python tools/bench_lockstep.py [--repeat N] [--profile ardupilot|px4] [--vehicle]
+                                   [--sensors realistic|ideal]
 """
 from __future__ import annotations
 
@@ -23,10 +27,10 @@ import mavquad
 POS_ONLY = 0b110111111000
 
 
-def flight(profile: str, seed: int) -> tuple[float, float, float, str, dict]:
+def flight(profile: str, seed: int, sensors: str = "realistic") -> tuple[float, float, float, str, dict]:
     """(wall s, cpu s, vehicle s, sha256 of every byte received, events [vehicle s])."""
     w0, c0 = time.perf_counter(), time.process_time()
-    c = mavquad.connect(profile=profile, seed=seed)
+    c = mavquad.connect(profile=profile, seed=seed, sensors=sensors)
     digest = hashlib.sha256()
     orig = c.recv
 
@@ -66,10 +70,10 @@ def flight(profile: str, seed: int) -> tuple[float, float, float, str, dict]:
     return time.perf_counter() - w0, time.process_time() - c0, vehicle_s, digest.hexdigest(), ev
 
 
-def first_heartbeat(profile: str) -> tuple[float, float]:
+def first_heartbeat(profile: str, sensors: str = "realistic") -> tuple[float, float]:
     """(s to the first HEARTBEAT read by a pymavlink client, s for Vehicle() to return)."""
     t0 = time.perf_counter()
-    with mavquad.Vehicle(profile=profile) as v:
+    with mavquad.Vehicle(profile=profile, sensors=sensors) as v:
         t_ready = time.perf_counter() - t0
         c = mavutil.mavlink_connection(v.connection_string("pymavlink"), source_system=255)
         try:
@@ -85,12 +89,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--profile", default="ardupilot", choices=["ardupilot", "px4"])
     ap.add_argument("--vehicle", action="store_true", help="also time Vehicle()'s first heartbeat")
+    ap.add_argument("--sensors", default="realistic", choices=["realistic", "ideal"],
+                    help="what the vehicles fly on [realistic: connect()'s and run's default]")
     args = ap.parse_args(argv)
     walls, cpus, digests = [], [], set()
-    print(f"lockstep flight, profile {args.profile}: take-off 10 m, goto (30, 20), land, "
+    print(f"lockstep flight, profile {args.profile}, sensors {args.sensors}: take-off 10 m, goto (30, 20), land, "
           "to 60 s of vehicle time")
     for i in range(args.repeat):
-        wall, cpu, vs, digest, ev = flight(args.profile, seed=1)
+        wall, cpu, vs, digest, ev = flight(args.profile, seed=1, sensors=args.sensors)
         walls.append(wall)
         cpus.append(cpu)
         digests.add(digest)
@@ -103,7 +109,7 @@ def main(argv=None) -> int:
     if args.vehicle:
         hbs, readies = [], []
         for _ in range(args.repeat):
-            hb, ready = first_heartbeat(args.profile)
+            hb, ready = first_heartbeat(args.profile, args.sensors)
             hbs.append(hb)
             readies.append(ready)
         # the vehicle heartbeats at 1 Hz of vehicle time from t = 0: a client that connects
