@@ -39,15 +39,25 @@ def _events(v: Vehicle) -> list[str]:
     return [re.sub(r"-?\d+(\.\d+)?", "#", t) for _, t in v.texts]
 
 
+# The vehicles fly on run's default, realistic sensors: the positions read are estimates,
+# and where a run lands (RTL lands where it enters WP_RADIUS of home) moves with the noise.
+# The tolerances below were set on ideal sensors; _same_outcome adds what a realistic hover
+# strays at worst (0.29 m horizontally, README "Sensors and estimator") and 0.1 m of
+# barometer for the height.  Typical 1x/10x differences are a few cm; one of 32 was 0.41 m
+# (the fence scenario).
+SENSOR_XY_M = 0.3
+SENSOR_Z_M = 0.1
+
+
 def _same_outcome(runs, tol_xy_m: float, tol_z_m: float):
     """The mode sequence and the announced events are identical, and the end positions
-    agree within the tolerances."""
+    agree within the tolerances (plus the sensors' allowance)."""
     (v1, _), (vf, _) = runs[1.0], runs[FAST]
     assert v1.sequence() == vf.sequence(), (format_sequence(v1.sequence()), format_sequence(vf.sequence()))
     assert _events(v1) == _events(vf)
     p1, pf = v1.position(), vf.position()
-    assert _horizontal(p1, pf) < tol_xy_m, (p1, pf)
-    assert abs(p1[2] - pf[2]) < tol_z_m, (p1, pf)
+    assert _horizontal(p1, pf) < tol_xy_m + SENSOR_XY_M, (p1, pf)
+    assert abs(p1[2] - pf[2]) < tol_z_m + SENSOR_Z_M, (p1, pf)
 
 
 # --- 1. GUIDED: the velocity stream stops (GUID_TIMEOUT) -> stop and hold, still GUIDED -------
