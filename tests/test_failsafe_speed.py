@@ -41,12 +41,14 @@ def _events(v: Vehicle) -> list[str]:
 
 # The vehicles fly on run's default, realistic sensors: the positions read are estimates,
 # and where a run lands (RTL lands where it enters WP_RADIUS of home) moves with the noise.
-# The tolerances below were set on ideal sensors; _same_outcome adds what a realistic hover
-# strays at worst (0.29 m horizontally, README "Sensors and estimator") and 0.1 m of
-# barometer for the height.  Typical 1x/10x differences are a few cm; one of 32 was 0.41 m
-# (the fence scenario).
+# The tolerances below were set on ideal sensors; the end positions (about home, or where a
+# LAND began) and _same_outcome add what a realistic hover strays at worst (0.29 m
+# horizontally, README "Sensors and estimator") and 0.1 m of barometer for the height.
+# Typical 1x/10x differences are a few cm; one of 32 was 0.41 m (the fence scenario); RTL
+# ends read 0.51-0.57 m from home with the merged plant steps (an estimate 0.3 m off).
 SENSOR_XY_M = 0.3
 SENSOR_Z_M = 0.1
+WP_RADIUS_M = 0.5              # where RTL starts its landing, and a LAND holds x/y
 
 
 def _same_outcome(runs, tol_xy_m: float, tol_z_m: float):
@@ -178,7 +180,7 @@ def test_battery_low_returns_home_and_disarms():
         assert 0.9 < r["rtl_after_s"] < 2.0, r           # BATT_LOW_TIMER of vehicle time
         assert r["top_m"] == pytest.approx(RTL_ALT_M, abs=0.4)   # climbed to RTL_ALT_M first
         end = v.position()
-        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+        assert _horizontal(end, (0.0, 0.0)) < WP_RADIUS_M + SENSOR_XY_M and abs(end[2]) < 0.15, end
     # both end within WP_RADIUS_M (0.5 m) of home, where LAND then holds x/y exactly
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
@@ -226,7 +228,7 @@ def test_gcs_heartbeat_lost(action, mode):
         end = v.position()
         assert abs(end[2]) < 0.15, end
         where = (0.0, 0.0) if mode == "RTL" else r["away"]      # home, or where it was
-        assert _horizontal(end, where) < 0.5, (speed, end, where)
+        assert _horizontal(end, where) < WP_RADIUS_M + SENSOR_XY_M, (speed, end, where)
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
 
@@ -288,11 +290,11 @@ def test_px4_offboard_stream_loss(resume):
             assert v.sequence() == head + [(True, "Offboard"), (True, "Land"), (False, "Land")], speed
             assert v.text_seen("Offboard setpoints resumed")
             assert r["mode_later"] == (True, "Offboard") and r["land_ack"] == mavlink.MAV_RESULT_ACCEPTED
-            assert _horizontal(end, RESUMED_NED) < 0.5, end
+            assert _horizontal(end, RESUMED_NED) < WP_RADIUS_M + SENSOR_XY_M, end
         else:
             assert v.sequence() == head + [(True, "Land"), (False, "Land")], speed
             assert COM_FAIL_ACT_T_S - 0.1 < r["land_after_s"] < COM_FAIL_ACT_T_S + 0.5, r
-            assert _horizontal(end, OFFBOARD_NED) < 0.5, end
+            assert _horizontal(end, OFFBOARD_NED) < WP_RADIUS_M + SENSOR_XY_M, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
 
@@ -328,5 +330,5 @@ def test_fence_altitude_breach_returns_home_and_disarms():
         # braked just above the ceiling; the RTL did not climb to RTL_ALT_M (15 m) through it
         assert FENCE_ALT_MAX_M < r["top_m"] < FENCE_ALT_MAX_M + 1.5, (speed, r)
         end = v.position()
-        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+        assert _horizontal(end, (0.0, 0.0)) < WP_RADIUS_M + SENSOR_XY_M and abs(end[2]) < 0.15, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)

@@ -279,7 +279,8 @@ def test_px4_motor_off_long_after_takeoff_crashes_and_stays_armed_by_default():
 
 
 def test_px4_attitude_failure_soon_after_takeoff_is_a_lockdown():
-    c = mavquad.connect(profile="px4", params={"SYS_FAILURE_EN": 1})
+    # the plant side, as _hover: ideal sensors, so the failure detector sees the true attitude
+    c = mavquad.connect(profile="px4", sensors="ideal", params={"SYS_FAILURE_EN": 1})
     c.wait_heartbeat(timeout=2)
     c.advance(3)
     c.arducopter_arm()
