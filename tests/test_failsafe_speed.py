@@ -323,7 +323,10 @@ def test_fence_altitude_breach_returns_home_and_disarms():
     for speed, (v, r) in runs.items():
         assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
                                 (True, "RTL"), (False, "RTL")], speed
-        assert v.text_seen("Fence breach: altitude 10.0 m, max 10 m: RTL")
+        # the altitude is the estimate's at the check: 10.0 m on ideal sensors, up to a
+        # tenth or two above it on realistic ones (a fusion step while climbing)
+        assert any(re.fullmatch(r"Fence breach: altitude 10\.[0-2] m, max 10 m: RTL", t)
+                   for _, t in v.texts), v.texts
         assert v.text_seen("Fence breach cleared")
         # seen as it crossed: within a LOCAL_POSITION_NED period (10 Hz) or two
         assert -0.15 < r["breach_after_s"] < 0.3, (speed, r)
