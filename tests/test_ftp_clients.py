@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import subprocess
 import sys
 import time
@@ -125,7 +126,9 @@ def test_mavproxy_ftp_list_get_and_param_ftp_and_wp_ftp(tmp_path):
         mp.send("ftp get @PARAM/param.pck got.pck")
         wrote = mp.expect("Wrote", timeout=30)
         assert wrote and "got.pck" in wrote, "\n".join(mp.lines)
-        size = int(wrote.split()[1])              # printed before MAVProxy closes the file
+        # printed before MAVProxy closes the file; searched for in the line, which once began
+        # with other output (MAVProxy's stdout interleaves its prompt and printed texts)
+        size = int(re.search(r"Wrote (\d+)", wrote).group(1))
         deadline = time.monotonic() + 10
         while (tmp_path / "got.pck").stat().st_size < size and time.monotonic() < deadline:
             time.sleep(0.05)
