@@ -39,15 +39,27 @@ def _events(v: Vehicle) -> list[str]:
     return [re.sub(r"-?\d+(\.\d+)?", "#", t) for _, t in v.texts]
 
 
+# The vehicles fly on run's default, realistic sensors: the positions read are estimates,
+# and where a run lands (RTL lands where it enters WP_RADIUS of home) moves with the noise.
+# The tolerances below were set on ideal sensors; the end positions (about home, or where a
+# LAND began) and _same_outcome add what a realistic hover strays at worst (0.29 m
+# horizontally, README "Sensors and estimator") and 0.1 m of barometer for the height.
+# Typical 1x/10x differences are a few cm; one of 32 was 0.41 m (the fence scenario); RTL
+# ends read 0.51-0.57 m from home with the merged plant steps (an estimate 0.3 m off).
+SENSOR_XY_M = 0.3
+SENSOR_Z_M = 0.1
+WP_RADIUS_M = 0.5              # where RTL starts its landing, and a LAND holds x/y
+
+
 def _same_outcome(runs, tol_xy_m: float, tol_z_m: float):
     """The mode sequence and the announced events are identical, and the end positions
-    agree within the tolerances."""
+    agree within the tolerances (plus the sensors' allowance)."""
     (v1, _), (vf, _) = runs[1.0], runs[FAST]
     assert v1.sequence() == vf.sequence(), (format_sequence(v1.sequence()), format_sequence(vf.sequence()))
     assert _events(v1) == _events(vf)
     p1, pf = v1.position(), vf.position()
-    assert _horizontal(p1, pf) < tol_xy_m, (p1, pf)
-    assert abs(p1[2] - pf[2]) < tol_z_m, (p1, pf)
+    assert _horizontal(p1, pf) < tol_xy_m + SENSOR_XY_M, (p1, pf)
+    assert abs(p1[2] - pf[2]) < tol_z_m + SENSOR_Z_M, (p1, pf)
 
 
 # --- 1. GUIDED: the velocity stream stops (GUID_TIMEOUT) -> stop and hold, still GUIDED -------
@@ -86,9 +98,10 @@ def test_guided_velocity_stream_stops_holds_position():
         # would give 0.2 + 0.8 m at 10x.
         coast = r["hold_a"][0] - r["n_stop"]
         assert 1.8 < coast < 4.0, (speed, coast)
-        # holding: still, at 5 m, not drifting
-        assert r["v_end"] < 0.1 and r["hold_a"][2] == pytest.approx(-5.0, abs=0.3)
-        assert _horizontal(r["hold_a"], r["hold_b"]) < 0.1
+        # holding: still, at 5 m, not drifting (on realistic sensors, run's default, the
+        # estimate's velocity noise is 0.07 m/s RMS: 0.3 m/s, against the 2 m/s it flew)
+        assert r["v_end"] < 0.3 and r["hold_a"][2] == pytest.approx(-5.0, abs=0.3)
+        assert _horizontal(r["hold_a"], r["hold_b"]) < 0.3
     # The hold point depends on when the last target landed in vehicle time: at 2 m/s a
     # client-side delay of 50 ms (one telemetry period at 20 Hz, or a few ms of wall time
     # at 10x) moves it 0.1 m; 0.5 m allows 250 ms of vehicle-time jitter.
@@ -167,7 +180,7 @@ def test_battery_low_returns_home_and_disarms():
         assert 0.9 < r["rtl_after_s"] < 2.0, r           # BATT_LOW_TIMER of vehicle time
         assert r["top_m"] == pytest.approx(RTL_ALT_M, abs=0.4)   # climbed to RTL_ALT_M first
         end = v.position()
-        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+        assert _horizontal(end, (0.0, 0.0)) < WP_RADIUS_M + SENSOR_XY_M and abs(end[2]) < 0.15, end
     # both end within WP_RADIUS_M (0.5 m) of home, where LAND then holds x/y exactly
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
@@ -215,7 +228,7 @@ def test_gcs_heartbeat_lost(action, mode):
         end = v.position()
         assert abs(end[2]) < 0.15, end
         where = (0.0, 0.0) if mode == "RTL" else r["away"]      # home, or where it was
-        assert _horizontal(end, where) < 0.5, (speed, end, where)
+        assert _horizontal(end, where) < WP_RADIUS_M + SENSOR_XY_M, (speed, end, where)
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
 
@@ -277,11 +290,11 @@ def test_px4_offboard_stream_loss(resume):
             assert v.sequence() == head + [(True, "Offboard"), (True, "Land"), (False, "Land")], speed
             assert v.text_seen("Offboard setpoints resumed")
             assert r["mode_later"] == (True, "Offboard") and r["land_ack"] == mavlink.MAV_RESULT_ACCEPTED
-            assert _horizontal(end, RESUMED_NED) < 0.5, end
+            assert _horizontal(end, RESUMED_NED) < WP_RADIUS_M + SENSOR_XY_M, end
         else:
             assert v.sequence() == head + [(True, "Land"), (False, "Land")], speed
             assert COM_FAIL_ACT_T_S - 0.1 < r["land_after_s"] < COM_FAIL_ACT_T_S + 0.5, r
-            assert _horizontal(end, OFFBOARD_NED) < 0.5, end
+            assert _horizontal(end, OFFBOARD_NED) < WP_RADIUS_M + SENSOR_XY_M, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
 
 
@@ -310,12 +323,15 @@ def test_fence_altitude_breach_returns_home_and_disarms():
     for speed, (v, r) in runs.items():
         assert v.sequence() == [(False, "STABILIZE"), (False, "GUIDED"), (True, "GUIDED"),
                                 (True, "RTL"), (False, "RTL")], speed
-        assert v.text_seen("Fence breach: altitude 10.0 m, max 10 m: RTL")
+        # the altitude is the estimate's at the check: 10.0 m on ideal sensors, up to a
+        # tenth or two above it on realistic ones (a fusion step while climbing)
+        assert any(re.fullmatch(r"Fence breach: altitude 10\.[0-2] m, max 10 m: RTL", t)
+                   for _, t in v.texts), v.texts
         assert v.text_seen("Fence breach cleared")
         # seen as it crossed: within a LOCAL_POSITION_NED period (10 Hz) or two
         assert -0.15 < r["breach_after_s"] < 0.3, (speed, r)
         # braked just above the ceiling; the RTL did not climb to RTL_ALT_M (15 m) through it
         assert FENCE_ALT_MAX_M < r["top_m"] < FENCE_ALT_MAX_M + 1.5, (speed, r)
         end = v.position()
-        assert _horizontal(end, (0.0, 0.0)) < 0.5 and abs(end[2]) < 0.15, end
+        assert _horizontal(end, (0.0, 0.0)) < WP_RADIUS_M + SENSOR_XY_M and abs(end[2]) < 0.15, end
     _same_outcome(runs, tol_xy_m=0.3, tol_z_m=0.1)
