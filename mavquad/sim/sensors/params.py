@@ -28,7 +28,9 @@ ZURICH_DEC_DEG, ZURICH_INC_DEG, ZURICH_INT_GAUSS = 3.5, 63.6, 0.48
 SENSOR_PARAMS: list[ParamDef] = [
     ParamDef("SIM_SENSORS", I, 0, "", 0, 1,
              "sensors: 0 ideal (the cascade flies on the true state), 1 realistic (the sensor "
-             "models below and the firmware's estimator); read at start and at reboot"),
+             "models below and the firmware's estimator); read at start and at reboot. "
+             "`mavquad run` sets it: --sensors if given, else the --params file's value, "
+             "else 1 (the table's 0 is the default of sim, paper, tune)"),
     # IMU (SITL.cpp var_ins)
     ParamDef("SIM_GYR1_RND", F, 0.1, "deg/s", 0.0, 10.0,
              "gyro white noise per sample at the physics rate (ArduPilot scales it by throttle; "
