@@ -410,7 +410,7 @@ def test_serial_device_going_away_quiets_the_link():
 
 
 @pytest.mark.blackbox
-def test_packetised_udp_sends_a_poll_as_one_datagram_of_whole_messages():
+def test_packetised_udp_sends_a_poll_as_one_datagram_of_whole_messages():      # BEHAVIOUR row 39
     """The ardupilot profile's UDP links pack a poll's messages into one datagram per peer
     (ArduPilot SITL: AP_HAL_SITL/UARTDriver.cpp _timer_tick, mavlink_packetise), never over
     MAX_PACKED_DATAGRAM bytes; unpacked (px4: mavlink_main.cpp send_finish) one each."""
