@@ -22,6 +22,7 @@ from mavquad.sim.battery import BATTERY_PARAMS, Battery, cell_ocv_v, soc_at_cell
 from mavquad.sim.failures import FAILURE_PARAMS, Failures
 from mavquad.sim.fleet_physics import FleetPhysics
 from mavquad.sim.plant import Plant, hover_state
+from support import lockstep_hover
 
 L = mavutil.mavlink
 H = TABLE_3_1.hover_w_sq
@@ -175,19 +176,8 @@ def test_on_its_side_with_the_motors_fighting_is_not_landed():
 def _hover(profile, alt_m=20.0, sensors="ideal", **kwargs):
     # the plant side: ideal sensors, so the crash checks, the lean angle and the hold see the
     # true state (on realistic sensors a dead motor also upsets the estimator: its failsafe)
-    c = mavquad.connect(profile=profile, sensors=sensors, **kwargs)
-    c.wait_heartbeat(timeout=2)
-    c.advance(3)
-    if profile == "ardupilot":
-        c.set_mode("GUIDED")
-        c.advance(0.2)
-    c.arducopter_arm()
-    c.advance(0.5)
-    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
-                            alt_m if profile == "ardupilot" else 488.0 + alt_m)
-    c.advance(15)
-    assert c.truth.altitude_m == pytest.approx(alt_m, abs=0.5)
-    return c
+    return lockstep_hover.hover(profile, sensors=sensors, boot_s=3.0, tolerance_m=0.5, alt_m=alt_m,
+                                **kwargs)
 
 
 def _texts(msgs):
@@ -358,19 +348,8 @@ def test_sim_refuses_a_bad_fault_before_flying():
 
 # --- sensor failures and the estimator failsafe (realistic sensors) ----------------------------
 def _hover_realistic(profile, **params):
-    c = mavquad.connect(profile=profile, sensors="realistic", params=params or None)
-    c.wait_heartbeat(timeout=2)
-    c.advance(5)                                   # the estimator converges
-    if profile == "ardupilot":
-        c.set_mode("GUIDED")
-        c.advance(0.2)
-    c.arducopter_arm()
-    c.advance(0.5)
-    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
-                            20.0 if profile == "ardupilot" else 508.0)
-    c.advance(15)
-    assert c.truth.altitude_m == pytest.approx(20.0, abs=1.0)
-    return c
+    return lockstep_hover.hover(profile, sensors="realistic", boot_s=5.0, tolerance_m=1.0,
+                                params=params or None)       # 5 s: the estimator converges
 
 
 def _texts_timed(msgs, t0):

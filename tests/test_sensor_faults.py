@@ -25,6 +25,7 @@ from firmware_sim import atmosphere, frames
 from mavquad.sim.plant import hover_state
 from mavquad.sim.sensors import SensorConfig, SensorSuite
 from mavquad.sim.sensors import faults as F
+from support import lockstep_hover
 
 L = mavutil.mavlink
 NAN = math.nan
@@ -274,19 +275,8 @@ def test_bad_injections_are_refused_with_a_reason_and_change_nothing():
 def _hover(profile, **params):
     if profile == "px4":
         params.setdefault("SYS_FAILURE_EN", 1)
-    c = mavquad.connect(profile=profile, sensors="realistic", params=params or None, seed=1)
-    c.wait_heartbeat(timeout=2)
-    c.advance(5)
-    if profile == "ardupilot":
-        c.set_mode("GUIDED")
-        c.advance(0.2)
-    c.arducopter_arm()
-    c.advance(0.5)
-    c.mav.command_long_send(1, 1, L.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, NAN, NAN, NAN,
-                            20.0 if profile == "ardupilot" else 508.0)
-    c.advance(15)
-    assert c.truth.altitude_m == pytest.approx(20.0, abs=1.0)
-    return c
+    return lockstep_hover.hover(profile, sensors="realistic", boot_s=5.0, tolerance_m=1.0,
+                                params=params or None, seed=1)
 
 
 class _Watch:

@@ -8,4 +8,5 @@ tests/).  Nothing here is collected as tests: no file is named test_*.py.
 - failsafe_harness: `mavquad run` at a --speed with a client whose waits are vehicle time.
 - mavproxy_driver: MAVProxy driven through its stdin.
 - mavsdk_session: the common head of the MAVSDK child-process scripts.
+- lockstep_hover: a lockstep vehicle armed and hovering after a take-off (failure tests).
 """
