@@ -165,7 +165,7 @@ class Plant:
 
     def set_truth(self, airframe: Airframe, config: PlantConfig) -> None:
         """Change the simulated hardware (airframe, model, wind); the state is kept."""
-        if getattr(self, "_pending_s", 0.0):
+        if self._pending_s:
             self._integrate()          # the time flown so far, on the old truth
         self.airframe = airframe
         self.config = config
