@@ -43,8 +43,8 @@ class FloodLink(Link):
     """A udpin-like link whose socket always holds another datagram, each costing
     `read_ns` of wall time to read and decode, `per_datagram` messages in each."""
 
-    def __init__(self, wall: FakeWall, read_ns: int, per_datagram: int = 1):
-        super().__init__(LinkSpec(kind="udpin", host="fake", port=1), 1, 0)
+    def __init__(self, wall: FakeWall, read_ns: int, per_datagram: int = 1, link_id: int = 0):
+        super().__init__(LinkSpec(kind="udpin", host="fake", port=1), 1, link_id)
         self.wall, self.read_ns, self.per_datagram = wall, read_ns, per_datagram
         self.datagrams = 0
         self._msg = mavlink.MAVLink_command_long_message(1, 1, 179, 0, 0, 0, 0, 0, float("nan"), 0, 0)
@@ -136,3 +136,53 @@ def test_a_flood_leaves_the_vehicle_its_clock_and_heartbeat(read_ns, handle_ns, 
     assert link.datagrams * per_datagram > 10_000
     assert stats.input_s <= (INPUT_SHARE + 0.1) * stats.wall_s
 
+
+
+class PoliteLink(FloodLink):
+    """A second link whose client sends one command every `period_ns` of wall time (a
+    ground station beside the flooder, on its own socket)."""
+
+    def __init__(self, wall: FakeWall, period_ns: int, link_id: int):
+        super().__init__(wall, read_ns=10_000, link_id=link_id)
+        self.period_ns, self.sent, self._next_ns = period_ns, 0, 0
+
+    def fileno(self):
+        return 100 + self.link_id
+
+    def read(self, fd):
+        while self.wall.ns >= self._next_ns:      # what the kernel holds for us by now
+            self._next_ns += self.period_ns
+            self.sent += 1
+            self.wall.spend(self.read_ns)
+            yield Received("polite", [self._msg], 0)
+
+
+class PeerCountingEndpoint(FloodedEndpoint):
+    def __init__(self, wall, handle_ns):
+        super().__init__(wall, handle_ns)
+        self.by_peer: dict = {}
+
+    def handle(self, msg, peer, now_us):
+        super().handle(msg, peer, now_us)
+        self.by_peer[peer[1]] = self.by_peer.get(peer[1], 0) + 1
+
+
+@pytest.mark.parametrize("flood_first", [True, False])
+def test_a_flood_on_one_link_does_not_starve_another(flood_first):
+    """Each wake reads the ready links in turn from where the last one stopped: a flood on
+    one socket that uses the whole input budget every time must not keep the loop from
+    ever reading the other socket (its client would hear nothing, its kernel buffer fill)."""
+    wall = FakeWall()
+    vehicle = CostlyVehicle(wall, step_ns=20_000)
+    endpoint = PeerCountingEndpoint(wall, handle_ns=90_000)
+    flood = FloodLink(wall, 10_000, link_id=0 if flood_first else 1)
+    polite = PoliteLink(wall, period_ns=100_000_000, link_id=1 if flood_first else 0)
+    links = [flood, polite] if flood_first else [polite, flood]
+    clock = RealTimeClock(1.0, 0, period_us=1000, sleep=wall.sleep, monotonic_ns=wall.monotonic_ns)
+    loop = RunLoop(vehicle, endpoint, links, tick_us=1000, clock=clock, select_fn=wall.select,
+                   log=lambda text: None)
+    stats = loop.run(should_stop=lambda: wall.ns >= 10e9)
+    assert stats.vehicle_s >= 0.9 * stats.wall_s
+    assert endpoint.by_peer.get("flooder", 0) > 1_000          # the flood was served too
+    # every polite command was handled (the last may still be in flight)
+    assert endpoint.by_peer.get("polite", 0) >= polite.sent - 1 >= 99

@@ -160,6 +160,7 @@ class RunLoop:
         self.stop_requested = False
         # decoded messages a wake's budget did not reach: (link, peer, msg), oldest first
         self._pending: deque = deque()
+        self._stopped_fd = None             # the fd whose reading the input budget cut short
         self._kernel_drops_seen = [0] * len(self.links)
 
     # --- inbound ------------------------------------------------------------------------
@@ -181,6 +182,14 @@ class RunLoop:
         if done:
             mono = self.pacer.monotonic_ns
             records = 0
+            stopped = self._stopped_fd
+            if stopped is not None and len(ready) > 1 and stopped in ready:
+                # round robin: start after the socket whose reading the budget cut short
+                # last time, or a flood on one would be read first at every wake and the
+                # others (another client's socket) never
+                k = ready.index(stopped) + 1
+                ready = ready[k:] + ready[:k]
+            self._stopped_fd = None
             for fd in ready:
                 link = fd_map.get(fd)
                 if link is None:
@@ -201,6 +210,7 @@ class RunLoop:
                         done = False          # the rest stays in the kernel buffer
                         break
                 if not done:
+                    self._stopped_fd = fd
                     break
         self._collect_gone()
         return done
