@@ -16,7 +16,7 @@ exit the vehicle's own --stats line adds what its loop counted (kernel drops, in
 The machine is shared: run it more than once and quote the spread.
 
 Usage: python tools/flood.py [--mode mutated|set-home|acks] [--seconds S] [--speed X]
-                             [--clients N --rate R] [--link udpin|tcpin] [--tree DIR]
+                             [--clients N --rate R] [--link udpin|tcpin] [--apart] [--tree DIR]
 """
 from __future__ import annotations
 
@@ -122,6 +122,7 @@ class Bystander:
         self.texts = 0
         self.sys_status = None
         self.drop_rate_max = 0               # the highest drop_rate_comm seen [c%]
+        self.commands = self.acks = 0        # one REQUEST_MESSAGE a second, and its ACKs
 
     def listen(self, seconds: float) -> None:
         c = self.c
@@ -130,6 +131,9 @@ class Bystander:
         while (now := time.monotonic()) < t_end:
             if now >= next_hb:
                 c.mav.heartbeat_send(*GCS)
+                c.mav.command_long_send(1, 1, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                                        mavlink.MAVLINK_MSG_ID_HOME_POSITION, 0, 0, 0, 0, 0, 0)
+                self.commands += 1
                 next_hb = now + 1.0
             m = c.recv_match(blocking=True, timeout=0.05)
             if m is None:
@@ -142,6 +146,8 @@ class Bystander:
                 self.heartbeats.append(t)
                 # the vehicle time it went out at: the last ATTITUDE's (10 Hz) time_boot_ms
                 self.heartbeats_vehicle.append(self.stamps[-1][1] if self.stamps else 0.0)
+            elif kind == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_REQUEST_MESSAGE:
+                self.acks += 1
             elif kind == "STATUSTEXT":
                 self.texts += 1
             elif kind == "SYS_STATUS":
@@ -180,19 +186,24 @@ def _tree_env(tree: str | None) -> dict:
     return {"env": {"PYTHONPATH": tree}, "cwd": tree} if tree else {}
 
 
-def flood(mode: str, seconds: float, speed: float, transport: str, tree: str | None) -> None:
+def flood(mode: str, seconds: float, speed: float, transport: str, tree: str | None,
+          apart: bool = False) -> None:
+    """apart: the flooder on the first link, the bystander on a second udpin link (its own
+    socket: whether the loop still reads it)."""
     link = "tcpin:127.0.0.1:0" if transport == "tcpin" else "udpin:127.0.0.1:0"
     args = ["--link", "udpin:127.0.0.1:0", "--speed", f"{speed:g}", "--quiet", "--stats"]
-    if transport == "tcpin":
+    if transport == "tcpin" or apart:
         args += ["--link", link]
     rp = RunProcess(*args, **_tree_env(tree))
+    flood_port, by_port = (rp.port(0), rp.port(1)) if apart else (rp.port(1 if transport == "tcpin" else 0), rp.port(0))
+    if apart and transport == "tcpin":
+        raise SystemExit("--apart floods the udpin link")
     try:
-        by = Bystander(rp.port(0))
+        by = Bystander(by_port)
         by.listen(2.0)                                   # before: the undisturbed speed
         counter = mp.Value("q", 0)
-        proc = mp.Process(target=flooder, args=(rp.port(1 if transport == "tcpin" else 0), mode,
-                                                seconds, counter, transport))
-        texts0 = by.texts
+        proc = mp.Process(target=flooder, args=(flood_port, mode, seconds, counter, transport))
+        texts0, commands0, acks0 = by.texts, by.commands, by.acks
         t0 = time.monotonic()
         proc.start()
         by.listen(seconds)
@@ -215,7 +226,8 @@ def flood(mode: str, seconds: float, speed: float, transport: str, tree: str | N
           f"worst 2 s {worst / speed:.3f}")
     print(f"  worst HEARTBEAT gap at the bystander: {by.worst_gap(t0, t1):.2f} s wall "
           f"({by.worst_gap_vehicle(t0, t1):.2f} s of vehicle time); "
-          f"STATUSTEXTs it received during the flood: {by.texts - texts0}")
+          f"STATUSTEXTs it received during the flood: {by.texts - texts0}; its commands "
+          f"answered {by.acks - acks0} of {by.commands - commands0}")
     if by.sys_status is not None:
         print(f"  SYS_STATUS: errors_comm {by.sys_status.errors_comm} (last; modulo 65536), "
               f"drop_rate_comm up to {by.drop_rate_max / 100:.1f} % during the flood")
@@ -274,6 +286,8 @@ def main() -> None:
     ap.add_argument("--speed", type=float, default=1.0)
     ap.add_argument("--link", choices=("udpin", "tcpin"), default="udpin",
                     help="where the flooder sends (the bystander is on udpin)")
+    ap.add_argument("--apart", action="store_true",
+                    help="the bystander on a second udpin link, the flooder on the first")
     ap.add_argument("--clients", type=int, default=10)
     ap.add_argument("--rate", type=float, default=200.0, help="per client, --mode acks")
     ap.add_argument("--tree", metavar="DIR", help="run that checkout's mavquad (e.g. the tree "
@@ -285,7 +299,7 @@ def main() -> None:
     if args.mode == "acks":
         acks(args.clients, args.rate, args.seconds, tree)
     else:
-        flood(args.mode, args.seconds, args.speed, args.link, tree)
+        flood(args.mode, args.seconds, args.speed, args.link, tree, args.apart)
 
 
 if __name__ == "__main__":
