@@ -67,9 +67,14 @@ def main() -> None:
               help="drag K_D of eq. 13 [N s/m] (0 = the paper's simplified case)")
 @click.option("--turbulence", type=click.FloatRange(min=0.0, max=20.0), default=0.0, show_default=True,
               help="turbulence standard deviation [m/s], seeded by --seed")
-@click.option("--fault", "fault_specs", multiple=True, metavar="motorN@Ts[:F]",
+@click.option("--fault", "fault_specs", multiple=True, metavar="motorN@Ts[:F] | UNIT@Ts:TYPE",
               help="repeatable: motor N (1 front, 2 right, 3 back, 4 left) at T s gets thrust "
-                   "factor F (0 dead, default; 0.5 half), e.g. motor2@3s:0.5")
+                   "factor F (0 dead, default; 0.5 half), e.g. motor2@3s:0.5; or sensor UNIT (gps, "
+                   "baro, mag, gyro, accel) at T s fails as TYPE (off, stuck, garbage, wrong, slow, "
+                   "delayed, intermittent; ok: healthy again), e.g. gps@5s:off, with --sensors "
+                   "realistic only.  T is vehicle seconds from the step, the log's t = 0 (with "
+                   "--sensors realistic the 3 s settling comes before it); a later "
+                   "spec on the same motor or sensor replaces an earlier one from its time")
 def sim(to_text, from_text, duration, gains, model, speed_text, seed, sensors, log_path, wind_text,
         drag_text, turbulence, fault_specs):
     """Fly a setpoint step headless and print per-axis step-response figures.
@@ -85,11 +90,15 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, sensors, l
         raise click.BadParameter("down must be <= 0: the ground is at down = 0")
     wind = _floats(wind_text, (3,), "--wind")
     drag = _floats(drag_text, (3,), "--drag")
-    from mavquad.sim.fault_plan import parse_fault
+    from mavquad.sim.fault_plan import SensorFaultEvent, parse_fault
     try:
         faults = [parse_fault(f) for f in fault_specs]
     except ValueError as e:
         raise click.BadParameter(str(e), param_hint="'--fault'") from None
+    on_sensors = [spec for spec, e in zip(fault_specs, faults) if isinstance(e, SensorFaultEvent)]
+    if on_sensors and sensors != "realistic":
+        raise click.BadParameter(f"fault {on_sensors[0]!r}: a sensor fault needs --sensors realistic "
+                                 "(ideal sensors have nothing to fail)", param_hint="'--fault'")
     if min(drag) < 0:
         raise click.BadParameter("--drag must be >= 0")
     if log_path:                          # refused before the flight, not after it

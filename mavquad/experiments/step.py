@@ -14,7 +14,7 @@ from firmware_sim.types import PositionSetpoint
 from mavquad.host.clock import LockstepClock, RealTimeClock, prepare_realtime
 from mavquad.io.flight_log import FlightLog
 from mavquad.experiments.metrics import StepMetrics, step_metrics
-from mavquad.sim.fault_plan import FaultEvent, FaultPlan
+from mavquad.sim.fault_plan import AnyFault, FaultPlan, sensor_faults
 from mavquad.sim.plant import PlantConfig, hover_state
 from mavquad.host.scheduler import Scheduler
 from mavquad.sim.batch import LOG_RATE_HZ      # 100 Hz: one log rate for one vehicle and a batch
@@ -37,18 +37,22 @@ class StepResult:
     diverged: bool
     overruns: int = 0
     lateness_us: list = field(default_factory=list)
+    vehicle: object = None            # as the run left it (its sensors, its firmware's estimator)
 
 
 def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
              from_ned: tuple[float, float, float] = (0.0, 0.0, -10.0), duration_s: float = 5.0,
              gains: str = "tuned", model: str = "full", speed: float | None = None, seed: int = 0,
              airframe: Airframe = TABLE_3_1, plant_config: PlantConfig | None = None,
-             params_override: dict | None = None, faults: Sequence[FaultEvent] = (),
+             params_override: dict | None = None, faults: Sequence[AnyFault] = (),
              sensors: str = "ideal") -> StepResult:
     """Fly the step; speed None = as fast as possible, else paced at speed x real time.
-    faults: motor faults at vehicle times from the step (mavquad/sim/fault_plan.py).
+    faults: motor and sensor faults at vehicle times from the step, the log's t = 0
+    (mavquad/sim/fault_plan.py); sensor faults need realistic sensors (ValueError).
     sensors "realistic": the cascade flies on the estimator, which first boots and settles
     for SETTLE_S at the start point (settle(); the log's t = 0 is the step)."""
+    if sensors != "realistic" and sensor_faults(faults):
+        raise ValueError("sensor faults need realistic sensors: ideal ones have nothing to fail")
     x, y, z = frames.paper_from_ned(*to_ned)
     sp = PositionSetpoint(x_m=x, y_m=y, z_m=z, psi_rad=frames.paper_yaw_from_ned(to_yaw_rad))
     x0, y0, z0 = frames.paper_from_ned(*from_ned)
@@ -71,7 +75,7 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
     sched = Scheduler(vehicle, clock)
     sched.every(LOG_RATE_HZ, lambda t: log.record(t - t0_us, vehicle))
     if faults:                        # checked at 1 kHz: a fault lands on its physics tick
-        plan = FaultPlan(faults, vehicle.plant)
+        plan = FaultPlan(faults, vehicle.plant, vehicle.sensors)
         sched.every(vehicle.physics_hz, lambda t: plan.due(t - t0_us))
     end_us = t0_us + int(round(duration_s * 1e6))
     diverged = False
@@ -112,7 +116,7 @@ def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock) -> StepResult:
     lateness = list(getattr(clock, "lateness_us", []))
     return StepResult(log, metrics, max(peaks), sum(p >= 0.999 for p in peaks) / len(peaks),
                       frames.ned_from_paper(s[0], s[1], s[2]), diverged,
-                      getattr(clock, "overruns", 0), lateness)
+                      getattr(clock, "overruns", 0), lateness, vehicle)
 
 
 def format_summary(result: StepResult) -> str:

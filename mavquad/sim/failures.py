@@ -37,6 +37,8 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef, ParamStore
 
+from mavquad.sim.sensors.faults import UNIT_FIELDS
+
 N_MOTORS = 4
 ACCEPTED, UNSUPPORTED, DENIED = (mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_UNSUPPORTED,
                                  mavlink.MAV_RESULT_DENIED)
@@ -54,14 +56,17 @@ UNIT_NAMES = {v: k[len("FAILURE_UNIT_"):].lower().split("_", 1)[1] for k, v in v
 TYPE_NAMES = {v: k[len("FAILURE_TYPE_"):].lower() for k, v in vars(mavlink).items()
               if k.startswith("FAILURE_TYPE_") and isinstance(v, int) and k != "FAILURE_TYPE_ENUM_END"}
 
-# unit -> (the suite's model name, its fault attribute, how many instances)
-SENSOR_UNITS = {
-    mavlink.FAILURE_UNIT_SENSOR_GYRO: ("imu", "gyro_fault", 1),
-    mavlink.FAILURE_UNIT_SENSOR_ACCEL: ("imu", "accel_fault", 1),
-    mavlink.FAILURE_UNIT_SENSOR_MAG: ("mag", "fault", 1),
-    mavlink.FAILURE_UNIT_SENSOR_BARO: ("baro", "fault", 1),
-    mavlink.FAILURE_UNIT_SENSOR_GPS: ("gps", "fault", 1),
-}
+# MAVLink's sensor unit -> (its name, how many instances); the suite's model and fault
+# field of each name are the suite's own (sensors/faults.py UNIT_FIELDS)
+SENSOR_UNITS = {getattr(mavlink, f"FAILURE_UNIT_SENSOR_{name.upper()}"): (name, 1) for name in UNIT_FIELDS}
+
+
+def set_sensor_fault(suite, unit: str, kind: str) -> None:
+    """Fail one sensor of a realistic SensorSuite (unit gyro, accel, mag, baro or gps; kind
+    one of noise.FAULTS_KNOWN, "ok" healthy): its model's fault field, which checks the kind
+    and tells faults.py.  MAV_CMD_INJECT_FAILURE and `mavquad sim --fault` both come here."""
+    model, attr = UNIT_FIELDS[unit]
+    setattr(suite.units[model], attr, kind)
 
 
 class Failures:
@@ -116,10 +121,10 @@ class Failures:
         suite = self.sensor_suite() if self.sensor_suite is not None else None
         if suite is None:
             return UNSUPPORTED, f"failure injection: {name}: ideal sensors (--sensors realistic)"
-        model_name, attr, count = SENSOR_UNITS[unit]
+        unit_name, count = SENSOR_UNITS[unit]
         if not 0 <= instance <= count:
             return UNSUPPORTED, f"failure injection: {name} {instance} does not exist (1..{count}, 0 all)"
-        setattr(suite.units[model_name], attr, kind)
+        set_sensor_fault(suite, unit_name, kind)
         return ACCEPTED, None
 
     def _motor(self, kind: str, instance: int) -> tuple[int, str | None]:
@@ -147,5 +152,5 @@ class Failures:
         self.apply_motors()
         suite = self.sensor_suite() if self.sensor_suite is not None else None
         if suite is not None:
-            for model_name, attr, _ in SENSOR_UNITS.values():
-                setattr(suite.units[model_name], attr, "ok")
+            for unit_name in UNIT_FIELDS:
+                set_sensor_fault(suite, unit_name, "ok")
