@@ -72,3 +72,24 @@ def test_the_hold_is_a_share_of_short_runs():
 def test_an_angle_is_judged_on_the_wrapped_error():
     m = both(np.where(T < 1.0, 0.0, -math.pi + 0.001), setpoint=math.pi, angle=True)
     assert m.settled and m.settling_time_s == pytest.approx(1.0)
+
+
+def test_a_commanded_start_measures_the_step_from_it_not_from_the_noisy_first_value():
+    """On realistic sensors the first logged value is the hover noise's: with start= the
+    step is the commanded one and an axis commanded to stay has no rise or overshoot
+    (mavquad sim --sensors realistic printed a roll "step" of -2.4 deg, 472 % overshoot)."""
+    t = np.linspace(0.0, 5.0, 501)
+    rng = np.random.default_rng(3)
+    north = 1.0 - np.exp(-3.0 * t) + 0.03 * rng.standard_normal(t.size)
+    roll = 0.04 * rng.standard_normal(t.size)
+    m = step_metrics(t, north, 1.0, start=0.0)
+    assert m.step == 1.0
+    assert not math.isnan(m.rise_time_s) and m.overshoot_pct < 15.0
+    r = step_metrics(t, roll, 0.0, angle=True, start=0.0)
+    assert r.step == 0.0 and math.isnan(r.overshoot_pct) and math.isnan(r.rise_time_s)
+    # without start the noise's first value is taken for the step
+    assert step_metrics(t, roll, 0.0, angle=True).step == pytest.approx(-roll[0])
+    # at rest exactly at the start the two agree
+    exact = np.where(t == 0.0, 0.0, 1.0 - np.exp(-3.0 * t))
+    a, b = step_metrics(t, exact, 1.0), step_metrics(t, exact, 1.0, start=0.0)
+    assert a == b

@@ -129,6 +129,10 @@ def sim(to_text, from_text, duration, gains, model, speed_text, seed, sensors, l
         atomic_write(log_path, text.getvalue())     # a Ctrl-C mid-write leaves no torn CSV
     click.echo(f"gains {gains}, model {model}, sensors {sensors}, {duration:g} s from {start} to {to}")
     click.echo(format_summary(result))
+    if sensors == "realistic":
+        click.echo("realistic sensors: steps from the commanded start; the settling band "
+                   "(2 cm, 0.5 deg) is below the hover noise, so 'never' is expected "
+                   "(tools/bench_sensors.py measures settling in the band the noise allows)")
 
 
 def _register_optional_commands() -> None:

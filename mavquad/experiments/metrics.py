@@ -45,13 +45,24 @@ class StepMetrics(NamedTuple):
         return not math.isnan(self.settling_time_s)
 
 
-def step_metrics(t_s: np.ndarray, value: np.ndarray, setpoint: float, *, angle: bool = False) -> StepMetrics:
+def step_metrics(t_s: np.ndarray, value: np.ndarray, setpoint: float, *, angle: bool = False,
+                 start: float | None = None) -> StepMetrics:
+    """start: where the step was commanded from (the setpoint before it); None: the first
+    value, which is the same for a vehicle at rest there on ideal sensors.  On realistic
+    ones the first value is the noise's (a roll "step" of 2 deg, a 1 m step of 0.95 m), so
+    `mavquad sim` passes the commanded start."""
     t_s = np.asarray(t_s, dtype=float)
     value = np.asarray(value, dtype=float)
     err = value - setpoint
     if angle:
         err = (err + math.pi) % (2 * math.pi) - math.pi
-    step = -float(err[0])
+    if start is None:
+        err0 = float(err[0])
+    else:
+        err0 = start - setpoint
+        if angle:
+            err0 = (err0 + math.pi) % (2 * math.pi) - math.pi
+    step = -err0
     floor = ANGLE_BAND_RAD if angle else POSITION_BAND_M
     band = min(BAND_FRACTION * abs(step), floor) if abs(step) > 1e-9 else floor
     outside = np.nonzero(np.abs(err) > band)[0]
@@ -66,7 +77,7 @@ def step_metrics(t_s: np.ndarray, value: np.ndarray, setpoint: float, *, angle: 
             settling = math.nan
     rise = overshoot = math.nan
     if abs(step) > 1e-9:
-        progress = (err - err[0]) / step            # 0 at start, 1 at the setpoint
+        progress = (err - err0) / step              # 0 at start, 1 at the setpoint
         above10 = np.nonzero(progress >= 0.1)[0]
         above90 = np.nonzero(progress >= 0.9)[0]
         if len(above10) and len(above90):

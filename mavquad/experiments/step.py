@@ -89,7 +89,7 @@ def run_step(to_ned: tuple[float, float, float], to_yaw_rad: float = 0.0, *,
         return diverged
 
     sched.run_until(end_us, should_stop=blown_up)
-    return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock)
+    return _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock, from_ned)
 
 
 def settle(vehicle, state: tuple, boot_s: float = BOOT_S, settle_s: float = SETTLE_S) -> None:
@@ -104,11 +104,15 @@ def settle(vehicle, state: tuple, boot_s: float = BOOT_S, settle_s: float = SETT
         vehicle.step()
 
 
-def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock) -> StepResult:
+def _summarise(log, to_ned, to_yaw_rad, vehicle, diverged, clock, from_ned) -> StepResult:
     t = log.column("t_s")
     targets = {"north_m": to_ned[0], "east_m": to_ned[1], "down_m": to_ned[2],
                "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": to_yaw_rad}
-    metrics = {name: step_metrics(t, log.column(col), targets[col], angle=angle)
+    # measured from the commanded start (hover at from_ned, level, yaw 0), not the first
+    # logged value: on realistic sensors that one is the hover noise's
+    starts = {"north_m": from_ned[0], "east_m": from_ned[1], "down_m": from_ned[2],
+              "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": 0.0}
+    metrics = {name: step_metrics(t, log.column(col), targets[col], angle=angle, start=starts[col])
                for name, col, angle in DOFS}
     w_max = vehicle.plant.w_max
     peaks = [max(row[13:17]) / w_max for row in log.rows]
