@@ -15,7 +15,7 @@ from __future__ import annotations
 from typing import Protocol
 
 from firmware_sim.control.cascade import Cascade
-from firmware_sim.estimator import Estimator, EstimatorStatus
+from firmware_sim.estimator import Estimator, EstimatorStatus, PositionResets
 from firmware_sim.params import ParamStore
 from firmware_sim.rate_group import RateGroup
 from firmware_sim.types import AttitudeSetpoint, MotorCommand, PositionSetpoint, SensorSample
@@ -112,6 +112,11 @@ class Firmware:
         """The estimator's status now; None while the host hands the true state (ideal
         sensors): then everything the estimate has is valid."""
         return self.estimator.status(t_us) if self.estimator is not None else None
+
+    def estimator_resets(self) -> PositionResets | None:
+        """The estimator's position resets (counts and the last jump); None while the host
+        hands the true state (ideal sensors): nothing ever resets then."""
+        return self.estimator.position_resets if self.estimator is not None else None
 
     def update(self, sample: SensorSample, t_us: int) -> MotorCommand:
         raw = sample.raw

@@ -92,7 +92,7 @@ class Commander:
         self.land_detector = LandDetector()
         self.mission = MissionStore()            # kept across reboots (as the parameters)
         self.ctx = ModeContext(params, self.origin, NoCascade(params), self.land_detector,
-                               self.mission, self.message)
+                               self.mission, self.message, self.profile)
         self.modes = mode_registry(self.profile)
         self.arbiter = ModeArbiter(self.modes, self.ctx, initial_mode)
         self._guided = self.modes["GUIDED"]
@@ -146,6 +146,7 @@ class Commander:
         ctx.sticks.last = None
         ctx.speed_h = ctx.speed_v = None
         self._last_t_us: int | None = None
+        self._xy_resets = self._z_resets = 0      # the estimator's reset counts seen
         self._idle_since_us = None
         self._arm_us = 0
         self.accel = AccelEstimate()
@@ -224,6 +225,10 @@ class Commander:
             dt = min(0.1, (t_us - self._last_t_us) / 1e6)
         self._last_t_us = ctx.t_us = t_us
         ctx.sample = sample
+        fw = self.firmware
+        resets = fw.estimator_resets() if fw is not None else None
+        if resets is not None and (resets.xy_count != self._xy_resets or resets.z_count != self._z_resets):
+            self._estimator_reset(resets)
         est = sample.estimate
         self.accel.track(est, dt)
         self.battery.track(sample, dt)
@@ -237,7 +242,6 @@ class Commander:
             ctx.flight.left_ground = True
         if not ctx.armed:
             return None
-        fw = self.firmware
         throttle = (fw_att.thrust_n / fw.max_thrust_n if fw is not None and fw_att is not None
                     and fw.max_thrust_n > 0 else 0.0)
         self.crash_check.update(t_us, est, self.land_detector.landed, self.mode, fw_att,
@@ -253,6 +257,19 @@ class Commander:
         if self._auto_disarm():
             return None
         return self.arbiter.active.run(ctx, dt)
+
+    def _estimator_reset(self, r) -> None:
+        """The estimator reset its position since the last update (its counts moved,
+        estimator/status.py PositionResets): the active mode moves what it flies by the jump
+        as the profile's autopilot does (modes/base.py Mode.estimator_reset), before any
+        failsafe or switch of this update (a mode entered now starts from the new estimate).
+        Disarmed, the counts are only taken (as PX4's FlightTask::_checkEkfResetCounters and
+        ArduCopter's init_ekf_xy_reset at a controller's start)."""
+        dxy = (r.dx_m, r.dy_m) if r.xy_count != self._xy_resets else None
+        dz = r.dz_m if r.z_count != self._z_resets else None
+        self._xy_resets, self._z_resets = r.xy_count, r.z_count
+        if self.ctx.armed:
+            self.arbiter.active.estimator_reset(self.ctx, dxy, dz)
 
     def _locked_disarm(self, t_us: int) -> None:
         """Motors stopped by the failure detector: once the land detector sees the vehicle

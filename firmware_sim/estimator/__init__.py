@@ -5,6 +5,6 @@ what they say about themselves).  Flight-controller code: imports firmware_sim's
 modules only, never mavquad."""
 from firmware_sim.estimator.estimator import Estimator
 from firmware_sim.estimator.params import ESTIMATOR_PARAMS
-from firmware_sim.estimator.status import NOT_STARTED, EstimatorStatus
+from firmware_sim.estimator.status import NO_RESETS, NOT_STARTED, EstimatorStatus, PositionResets
 
-__all__ = ["ESTIMATOR_PARAMS", "Estimator", "EstimatorStatus", "NOT_STARTED"]
+__all__ = ["ESTIMATOR_PARAMS", "Estimator", "EstimatorStatus", "NO_RESETS", "NOT_STARTED", "PositionResets"]

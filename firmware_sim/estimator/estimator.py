@@ -57,7 +57,7 @@ from firmware_sim.airframe import GRAVITY_M_S2
 from firmware_sim.estimator.attitude import AttitudeFilter, euler_of_rotation
 from firmware_sim.estimator.navigation import Navigation
 from firmware_sim.estimator.params import ESTIMATOR_PARAMS
-from firmware_sim.estimator.status import NOT_STARTED, EstimatorStatus
+from firmware_sim.estimator.status import NO_RESETS, NOT_STARTED, EstimatorStatus, PositionResets
 from firmware_sim.types import Estimate, RawSensors
 
 NAN = math.nan
@@ -386,6 +386,15 @@ class Estimator:
         nav.fuse((0, 1), 0, (hx - nav.x[0][0], hy - nav.x[1][0]), r, nav.P_h)
 
     # --- what it says about itself -------------------------------------------------------
+    @property
+    def position_resets(self) -> PositionResets:
+        """The position resets so far and the last one's jump [m; paper ground frame]
+        (navigation.py sets them in its reset functions only, nothing per tick): the modes
+        compare the counts once per position step and move their setpoints by the jump as
+        the autopilots do (firmware_sim/modes/base.py Mode.estimator_reset)."""
+        nav = self.nav
+        return nav.resets if nav is not None else NO_RESETS
+
     def status(self, t_us: int) -> EstimatorStatus:
         """The status now (kept until the next update or a later time: the telemetry and
         the arming checks ask several times per tick)."""

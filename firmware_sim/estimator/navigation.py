@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from collections import deque
 
+from firmware_sim.estimator.status import NO_RESETS, PositionResets
+
 GATE_SIGMA = 5.0
 OUTPUT_TAU_S = 0.25
 HISTORY = 400              # IMU readings kept for delayed fusion (1 s at 400 Hz)
@@ -94,6 +96,7 @@ class Navigation:
         self.history: deque = deque(maxlen=HISTORY)
         self.lag = [[0.0, 0.0] for _ in range(3)]      # correction not yet in the output (p, v)
         self.S = [0.0, 0.0, 0.0]      # integral of the rotated specific force R f [m/s; ground]
+        self.resets: PositionResets = NO_RESETS    # set by the reset functions only
 
     def predict(self, t_us: int, ax: float, ay: float, az: float, dt: float, g: float) -> None:
         """One IMU reading: (ax, ay, az) = R f - g [m/s^2; ground frame] over dt (written
@@ -166,7 +169,10 @@ class Navigation:
     def reset_vertical_position(self, z: float, p_var: float) -> None:
         """Jump the height to a measurement (one rejected for too long, as EKF3's
         ResetHeight after hgtRetryTime): the velocity and the bias are kept; the height's
-        covariance starts again from the measurement's."""
+        covariance starts again from the measurement's.  The jump of the output (what the
+        cascade reads) is counted in `resets`, as EKF2's z_reset_counter / delta_z."""
+        r = self.resets
+        self.resets = r._replace(z_count=r.z_count + 1, dz_m=z - (self.x[2][0] - self.lag[2][0]))
         self.x[2][0] = z
         self.lag[2][0] = 0.0
         P = self.P_v.P
@@ -174,7 +180,13 @@ class Navigation:
 
     def reset_horizontal(self, pos_xy, vel_xy, p_var: float, v_var: float) -> None:
         """Jump to a measurement (the first fix, or one after a long loss): the covariance
-        starts again from the measurement's; the accelerometer bias is kept."""
+        starts again from the measurement's; the accelerometer bias is kept.  The jump of
+        the output is counted in `resets`, as EKF2's xy_reset_counter / delta_xy (the first
+        fix's reset counts too, as there)."""
+        r = self.resets
+        self.resets = r._replace(xy_count=r.xy_count + 1,
+                                 dx_m=pos_xy[0] - (self.x[0][0] - self.lag[0][0]),
+                                 dy_m=pos_xy[1] - (self.x[1][0] - self.lag[1][0]))
         for i in (0, 1):
             self.x[i][0], self.x[i][1] = pos_xy[i], vel_xy[i]
             self.lag[i] = [0.0, 0.0]

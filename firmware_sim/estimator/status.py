@@ -32,6 +32,22 @@ class EstimatorStatus(NamedTuple):
     mag_fault: str = ""         # as baro_fault, for the compass
 
 
+class PositionResets(NamedTuple):
+    """The estimator's position resets, as the EKFs report them (PX4 EKF2's
+    vehicle_local_position xy_reset_counter / delta_xy and z_reset_counter / delta_z;
+    ArduPilot EKF3's getLastPosNorthEastReset / getLastPosDownReset, the time of the last
+    reset and its shift): how many so far and the jump of the last one in the position the
+    cascade reads [m; paper ground frame: x north, y west, z up].  Replaced only when a
+    reset happens (navigation.py's reset functions), so a reader compares the counts."""
+    xy_count: int = 0
+    dx_m: float = 0.0
+    dy_m: float = 0.0
+    z_count: int = 0
+    dz_m: float = 0.0
+
+
+NO_RESETS = PositionResets()
+
 NOT_STARTED = EstimatorStatus(False, False, False, False, False, False, False, True,
                               0.0, 0.0, 0.0, 0.0, float("inf"), float("inf"),
                               False, False, False, False, False)

@@ -43,7 +43,7 @@ from pymavlink.dialects.v20 import all as mavlink
 
 from firmware_sim import frames
 from firmware_sim.modes.base import LEASH_XY_M, LEASH_Z_M, Mode, ground_idle, liftoff, pos_setpoint
-from firmware_sim.modes.brake import brake_step
+from firmware_sim.modes.brake import brake_step, hold_goal_after_reset
 from firmware_sim.modes.context import ModeContext
 from firmware_sim.modes.land import LandDescent
 from firmware_sim.modes.rtl import ReturnPath
@@ -87,6 +87,7 @@ class Auto(Mode):
         self.implicit = False              # a take-off the mission did not ask for
         self.phase = "approach"            # NAV_LAND: approach -> descend
         self.started = 0                   # NAV items started so far (a count for reports)
+        self.hold_goal = None              # the px4 end-of-mission hold after a reset (brake.py)
 
     # --- the mission's progress -----------------------------------------------------------
     def reset(self, ctx: ModeContext) -> None:
@@ -161,6 +162,7 @@ class Auto(Mode):
             self.version = st.version
         self.kind = None
         self.psi = None
+        self.hold_goal = None
         self.path.forget()
         if ctx.armed:
             st.state = M.MISSION_STATE_ACTIVE
@@ -168,6 +170,27 @@ class Auto(Mode):
     def exit(self, ctx: ModeContext) -> None:
         if ctx.mission.state == M.MISSION_STATE_ACTIVE:
             ctx.mission.state = M.MISSION_STATE_PAUSED
+
+    def estimator_reset(self, ctx: ModeContext, dxy, dz) -> None:
+        """The items' points stay in both autopilots (ArduCopter's AC_WPNav sets the target
+        on its track from the origin and destination every step, set_pos_vel_accel; PX4's
+        FlightTaskAuto projects the navigator's latitude / longitude triplets with the
+        unchanged origin): the vehicle flies the difference.  What each holds relatively
+        moves: ArduCopter's take-off x/y (AC_AutoTakeoff::run, input_vel_accel_NE_m(0)) and
+        landing point (LandDescent); PX4's end-of-mission hold flies back to its point
+        (brake.py)."""
+        if ctx.mission.state == M.MISSION_STATE_COMPLETE:
+            self.hold_goal = hold_goal_after_reset(ctx, self.hold_goal)
+        super().estimator_reset(ctx, dxy, dz)
+        if dxy is None:
+            return
+        if self.kind == "takeoff" and ctx.profile == "ardupilot":
+            tx, ty, tz = self.target
+            self.target = (tx + dxy[0], ty + dxy[1], tz)
+        elif self.kind == "land" and self.phase == "descend":
+            self.descent.estimator_reset(ctx, dxy)
+        elif self.kind == "rtl":
+            self.ret.estimator_reset(ctx, dxy)
 
     def lands(self, ctx: ModeContext) -> bool:
         """A mission that ended on the ground: disarm as LAND does."""
@@ -184,7 +207,7 @@ class Auto(Mode):
         if st.state == M.MISSION_STATE_COMPLETE:
             if not ctx.flight.flying:
                 return ground_idle(ctx, est)
-            return brake_step(ctx, dt)
+            return brake_step(ctx, dt, self.hold_goal)
         if st.state != M.MISSION_STATE_ACTIVE:
             st.state = M.MISSION_STATE_ACTIVE
         if self.kind in ("land", "rtl"):
@@ -327,6 +350,7 @@ class Auto(Mode):
         st.current = max(st.first_seq(), len(st.mission) - 1)
         st.state = M.MISSION_STATE_COMPLETE
         ctx.message(6, "Mission complete")
+        self.hold_goal = None
         return brake_step(ctx, dt) if ctx.flight.flying else ground_idle(ctx, ctx.est)
 
     def _reached_now(self, ctx: ModeContext) -> None:

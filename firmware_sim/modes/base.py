@@ -48,6 +48,22 @@ class Mode:
         """Why arming in this mode is refused (besides the commander's checks), or None."""
         return None
 
+    def estimator_reset(self, ctx: ModeContext, dxy: tuple[float, float] | None,
+                        dz: float | None) -> None:
+        """The estimate jumped by dxy [m; paper x, y] (None: no horizontal reset) and dz [m,
+        up] (None) since the last update (the estimator's reset counts, compared once per
+        position step by the commander).  By default what the profile's position controller
+        does, whatever the mode: ArduCopter moves its target with the estimate
+        (shift_setpoint), PX4's flight tasks restart their setpoint at the vehicle
+        (restart_at_estimate).  Either way the vehicle stays where it is; a goal a mode
+        keeps of its own (a GUIDED or AUTO destination, RTL's home) does not move, so the
+        vehicle then flies the difference to it, as both autopilots do.  Modes that hold a
+        point the autopilot holds in its controller instead override this."""
+        if ctx.profile == "px4":
+            restart_at_estimate(ctx, dxy, dz)
+        else:
+            shift_setpoint(ctx, dxy, dz)
+
     def in_landing(self, ctx: ModeContext) -> bool:
         """Descending to land (EXTENDED_SYS_STATE's landed state)."""
         return False
@@ -88,6 +104,37 @@ def hold_here(ctx: ModeContext, est: Estimate) -> None:
     """The setpoint where the vehicle is, moving as it moves (a bumpless start)."""
     ctx.traj.reset((est.x_m, est.y_m, est.z_m), (est.vx_m_s, est.vy_m_s, est.vz_m_s))
     ctx.yaw.reset(est.psi_rad)
+
+
+def shift_setpoint(ctx: ModeContext, dxy: tuple[float, float] | None, dz: float | None) -> None:
+    """Move the setpoint by an estimator reset's jump: ArduCopter's AC_PosControl
+    (libraries/AC_AttitudeControl/AC_PosControl.cpp handle_ekf_xy_reset / handle_ekf_z_reset,
+    run by every update_xy_controller / update_z_controller: pos_target = the new position +
+    the old position error, when getLastPosNorthEastReset / getLastPosDownReset report a
+    new reset) and PX4's mc_pos_control (MulticopterPositionControl.cpp Run: a setpoint older
+    than the estimate += delta_xy, delta_z when xy_reset_counter / z_reset_counter moved).
+    The error stays what it was: the vehicle does not move, and no PID sees a step (the
+    position loop's integrators hold accelerations, its D acts on the velocity)."""
+    p = ctx.traj.pos
+    if dxy is not None:
+        p[0] += dxy[0]
+        p[1] += dxy[1]
+    if dz is not None:
+        p[2] += dz
+
+
+def restart_at_estimate(ctx: ModeContext, dxy: tuple[float, float] | None, dz: float | None) -> None:
+    """Restart the setpoint where the vehicle now is, on the axes that were reset: PX4's
+    flight tasks (FlightTask::_checkEkfResetCounters calls the task's handlers:
+    FlightTaskAuto::_ekfResetHandlerPositionXY / Z, _position_smoothing.forceSetPosition(the
+    current position); FlightTaskManualAcceleration's StickAccelerationXY::resetPosition,
+    which locks again at the current position; FlightTaskManualAltitude's z lock and
+    FlightTaskManualAltitudeSmoothVel's setCurrentPosition).  The velocity is kept."""
+    p, est = ctx.traj.pos, ctx.est
+    if dxy is not None:
+        p[0], p[1] = est.x_m, est.y_m
+    if dz is not None:
+        p[2] = est.z_m
 
 
 def check_touchdown(ctx: ModeContext) -> bool:

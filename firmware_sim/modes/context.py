@@ -1,7 +1,8 @@
 """What a flight mode may use: one ModeContext, made by the commander and handed to every
 mode call, instead of the commander's attributes.  Paper frame, SI, vehicle time.
 
-- the inputs of this update: `t_us`, `sample`, `est` (its estimate), the parameters;
+- the inputs of this update: `t_us`, `sample`, `est` (its estimate), the parameters,
+  the profile whose rules the modes follow where the autopilots differ;
 - the shared setpoint shapers: `traj` (position, trajectory.py) and `yaw` (heading);
 - the flight state every mode reads and writes (`flight`: airborne, take-off in progress,
   lift-off and touchdown times) and the land detector;
@@ -87,8 +88,9 @@ class ModeContext:
 
     def __init__(self, params: ParamStore, origin: tuple[float, float, float],
                  cascade: CascadeScale, land_detector, mission: MissionStore,
-                 message: Callable[[int, str], None]):
+                 message: Callable[[int, str], None], profile: str = "ardupilot"):
         self.params = params
+        self.profile = profile                # "ardupilot" | "px4": whose rules (estimator resets)
         self.origin = origin                  # the local frame's origin [deg, deg, m AMSL]
         self.cascade = cascade
         self.land_detector = land_detector

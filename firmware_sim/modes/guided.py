@@ -22,7 +22,8 @@ from typing import Callable
 
 from firmware_sim import frames
 from firmware_sim.modes.base import (LEASH_XY_M, LEASH_Z_M, Mode, check_touchdown, ground_idle,
-                                     hold_here, liftoff, pos_setpoint)
+                                     hold_here, liftoff, pos_setpoint, restart_at_estimate,
+                                     shift_setpoint)
 from firmware_sim.modes.context import NEVER_US, ModeContext
 from firmware_sim.types import AttitudeSetpoint, Estimate, Reason
 
@@ -87,6 +88,27 @@ class Guided(Mode):
 
     def on_arm(self, ctx: ModeContext) -> None:
         """Armed in GUIDED: keep a target sent just before (the client streams it anyway)."""
+
+    def estimator_reset(self, ctx: ModeContext, dxy, dz) -> None:
+        """ArduCopter: the target moves with the estimate (AC_PosControl, the default), and
+        so does a take-off's x/y (AC_AutoTakeoff::run holds it with input_vel_accel_NE_m(0);
+        its altitude, complete_alt, is absolute); a position target stays
+        (ModeGuided::pos_control_run shapes towards guided_pos_target_cm again with
+        input_pos_xyz): the vehicle flies the difference; velocity, acceleration and hold
+        targets have no point, so the vehicle stays put.  PX4: a streamed (Offboard) target
+        is mc_pos_control's setpoint, shifted by the jump until the client's next one, which
+        is where the client says (the same); a take-off or a reposition is flown by
+        FlightTaskAuto (the setpoint restarts at the vehicle, the navigator's point stays)."""
+        flight = ctx.flight
+        if ctx.profile == "px4":
+            if flight.takeoff_z is not None or self.commanded(ctx):
+                restart_at_estimate(ctx, dxy, dz)
+            else:
+                shift_setpoint(ctx, dxy, dz)
+            return
+        shift_setpoint(ctx, dxy, dz)
+        if flight.takeoff_z is not None and dxy is not None:
+            self.takeoff_xy = (self.takeoff_xy[0] + dxy[0], self.takeoff_xy[1] + dxy[1])
 
     def commanded(self, ctx: ModeContext) -> bool:
         """Flying to a target a command gave (DO_REPOSITION, a take-off's end), not a stream:

@@ -15,6 +15,16 @@ class LandDescent:
     def __init__(self) -> None:
         self.xy = (0.0, 0.0)
 
+    def estimator_reset(self, ctx: ModeContext, dxy) -> None:
+        """ArduCopter holds a landing's x/y in its loiter controller (ArduCopter/mode.cpp
+        land_run_horizontal_control -> AC_Loiter::update -> input_vel_accel_xy, a target
+        handle_ekf_xy_reset moves): the point moves with the estimate.  PX4 lands on
+        FlightTaskAuto's _land_position, taken from the navigator's triplet (a latitude and
+        longitude, which the reset does not move): the point stays and the vehicle flies
+        the difference."""
+        if dxy is not None and ctx.profile == "ardupilot":
+            self.xy = (self.xy[0] + dxy[0], self.xy[1] + dxy[1])
+
     def step(self, ctx: ModeContext, dt: float):
         est = ctx.est
         if not ctx.flight.flying:
@@ -50,6 +60,10 @@ class Land(Mode):
 
     def run(self, ctx: ModeContext, dt: float):
         return self.descent.step(ctx, dt)
+
+    def estimator_reset(self, ctx: ModeContext, dxy, dz) -> None:
+        super().estimator_reset(ctx, dxy, dz)
+        self.descent.estimator_reset(ctx, dxy)
 
     def in_landing(self, ctx: ModeContext) -> bool:
         return True

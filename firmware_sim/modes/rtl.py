@@ -54,6 +54,14 @@ class ReturnPath:
         self.phase = "ascend"
         return dest
 
+    def estimator_reset(self, ctx: ModeContext, dxy) -> None:
+        """The climb, the return and their altitude are absolute goals in both autopilots
+        (ArduCopter's ModeRTL flies them with AC_WPNav, PX4's RTL with the navigator's
+        triplets): they stay and the vehicle flies the difference; the final descent holds
+        its point as LAND does (LandDescent.estimator_reset)."""
+        if self.phase == "land":
+            self.descent.estimator_reset(ctx, dxy)
+
     def step(self, ctx: ModeContext, dt: float):
         self.z = min(self.z, ctx.rtl_z_cap())
         if self.phase == "land" or not ctx.flight.flying:
@@ -97,6 +105,10 @@ class Rtl(Mode):
 
     def run(self, ctx: ModeContext, dt: float):
         return self.path.step(ctx, dt)
+
+    def estimator_reset(self, ctx: ModeContext, dxy, dz) -> None:
+        super().estimator_reset(ctx, dxy, dz)
+        self.path.estimator_reset(ctx, dxy)
 
     def in_landing(self, ctx: ModeContext) -> bool:
         return self.path.phase == "land"

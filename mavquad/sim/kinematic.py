@@ -35,6 +35,10 @@ class KinematicVehicle:
         """None: the kinematic vehicle's estimate is its own true state (ideal sensors)."""
         return None
 
+    def estimator_resets(self):
+        """None: no estimator, nothing ever resets."""
+        return None
+
     def reset_horizontal_integrators(self) -> None:
         pass
 
