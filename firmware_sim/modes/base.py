@@ -109,9 +109,10 @@ def hold_here(ctx: ModeContext, est: Estimate) -> None:
 def shift_setpoint(ctx: ModeContext, dxy: tuple[float, float] | None, dz: float | None) -> None:
     """Move the setpoint by an estimator reset's jump: ArduCopter's AC_PosControl
     (libraries/AC_AttitudeControl/AC_PosControl.cpp handle_ekf_xy_reset / handle_ekf_z_reset,
-    run by every update_xy_controller / update_z_controller: pos_target = the new position +
-    the old position error, when getLastPosNorthEastReset / getLastPosDownReset report a
-    new reset) and PX4's mc_pos_control (MulticopterPositionControl.cpp Run: a setpoint older
+    since renamed handle_ekf_NE_reset / handle_ekf_U_reset, run by every update_xy_controller
+    / update_z_controller: pos_target and pos_desired = the new position + the old position
+    error, when getLastPosNorthEastReset / getLastPosDownReset report a new reset time) and
+    PX4's mc_pos_control (MulticopterPositionControl.cpp Run: a setpoint older
     than the estimate += delta_xy, delta_z when xy_reset_counter / z_reset_counter moved).
     The error stays what it was: the vehicle does not move, and no PID sees a step (the
     position loop's integrators hold accelerations, its D acts on the velocity)."""
