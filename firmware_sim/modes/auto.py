@@ -99,6 +99,7 @@ class Auto(Mode):
         self.jumps = {}
         self.kind = None
         self.psi = None
+        self.hold_goal = None
         self.version = st.version
         self.path.forget()
 
