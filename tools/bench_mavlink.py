@@ -100,18 +100,39 @@ def ack_latency(n: int, extra: tuple = ()) -> list[float]:
         return lat
 
 
+def _guided(c, timeout_s: float = 10.0) -> bool:
+    """GUIDED (custom mode 4), asked until a HEARTBEAT shows it: the mode is refused while
+    the estimator has no position yet, and a take-off in STABILIZE would be refused too."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        c.mav.set_mode_send(c.target_system, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
+        m = c.recv_match(type="HEARTBEAT", blocking=True, timeout=0.3)
+        if m is not None and m.get_srcComponent() == 1 and m.custom_mode == 4:
+            return True
+    return False
+
+
 def _take_off(c, alt_m: float = 5.0) -> bool:
-    c.mav.set_mode_send(c.target_system, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
-    time.sleep(0.2)
-    for _ in range(20):
-        c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                1, 0, 0, 0, 0, 0, 0)
-        ack = _wait_ack(c, mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
+    """GUIDED, armed, NAV_TAKEOFF accepted (each retried: at --speed 1000 a vehicle second
+    is a few wall milliseconds, and an armed vehicle that has not taken off disarms after
+    10 s of vehicle time), then the climb to alt_m."""
+    for _ in range(10):
+        if not _guided(c):
+            return False
+        for _ in range(20):
+            c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                    1, 0, 0, 0, 0, 0, 0)
+            ack = _wait_ack(c, mavlink.MAV_CMD_COMPONENT_ARM_DISARM)
+            if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
+                break
+            time.sleep(0.2)
+        c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_NAV_TAKEOFF, 0,
+                                0, 0, 0, 0, 0, 0, alt_m)
+        ack = _wait_ack(c, mavlink.MAV_CMD_NAV_TAKEOFF)
         if ack is not None and ack.result == mavlink.MAV_RESULT_ACCEPTED:
             break
-        time.sleep(0.2)
-    c.mav.command_long_send(c.target_system, 1, mavlink.MAV_CMD_NAV_TAKEOFF, 0,
-                            0, 0, 0, 0, 0, 0, alt_m)
+    else:
+        return False
     deadline = time.monotonic() + 30
     while time.monotonic() < deadline:
         m = c.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=1)
