@@ -56,7 +56,10 @@ def test_guided_velocity_target_then_timeout_stops():
 
 
 def test_land_descends_touches_down_and_disarms():
-    f = Flight(LAND_ALT_LOW_M=3.0)
+    # WP_ACC_Z 2.5 m/s^2: the rate below 2.5 m is LAND_SPD_MS only if the descent slows from
+    # WP_SPD_DN within the half metre under LAND_ALT_LOW_M (ArduCopter's default WPNAV_ACCEL_Z,
+    # 1 m/s^2, needs a metre)
+    f = Flight(LAND_ALT_LOW_M=3.0, WP_ACC_Z=2.5)
     f.takeoff(6.0)
     start = f.ned()
     assert f.c.land() is None
@@ -147,7 +150,9 @@ def test_alt_hold_roll_stick_flies_east_holding_altitude():
 
 
 def test_loiter_stick_moves_the_setpoint_body_relative_and_release_holds():
-    f = Flight()
+    # LOIT_SPEED_MS 5 m/s: reached within the 4 s of full stick (ArduCopter's default
+    # LOIT_SPEED, 12.5 m/s capped at SPD_MAX_MS 12, takes longer at LOIT_ACC_MAX_M)
+    f = Flight(LOIT_SPEED_MS=5.0)
     f.takeoff(5.0)
     f.c.set_position_target(None, None, None, math.radians(90), None)    # face east
     f.run(3.0)

@@ -109,7 +109,9 @@ def test_takeoff_without_altitude_uses_the_parameter():
 
 
 def test_alt_hold_and_loiter_sticks_are_body_relative_facing_west():
-    f = Flight()
+    # LOIT_SPEED_MS 5 m/s: reached within the 4 s of full stick (ArduCopter's default
+    # LOIT_SPEED, 12.5 m/s capped at SPD_MAX_MS 12, takes longer at LOIT_ACC_MAX_M)
+    f = Flight(LOIT_SPEED_MS=5.0)
     f.takeoff(5.0)
     f.c.set_position_target(None, None, None, math.radians(-90), None)   # face west
     f.run(3.0)

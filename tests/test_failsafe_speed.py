@@ -305,7 +305,10 @@ FENCE_CLIMB_NED = (4.0, 3.0, -15.0)
 
 def _fence_altitude(v: Vehicle) -> dict:
     v.set_params(FENCE_ENABLE=1, FENCE_TYPE=1, FENCE_ALT_MAX=FENCE_ALT_MAX_M, FENCE_ACTION=1,
-                 LAND_ALT_LOW_M=2.0, LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0)
+                 LAND_ALT_LOW_M=2.0, LAND_SPD_MS=1.0, LAND_DISARM_S=1.0, WP_SPD=5.0,
+                 # braking the climb within 1.5 m of the ceiling takes 2.5 m/s^2 (ArduCopter's
+                 # default WPNAV_ACCEL_Z, 1 m/s^2, brakes 3 m above it)
+                 WP_ACC_Z=2.5)
     v.set_mode("GUIDED")
     v.arm()
     v.takeoff(5.0)

@@ -94,7 +94,9 @@ def _altitude_flight(action: int, target_ned=(0.0, 0.0, -15.0), **params) -> Fen
 
 
 def test_altitude_breach_rtl_names_the_altitude_and_lands_at_home():
-    f = _altitude_flight(1)
+    # WP_ACC_Z 2.5 m/s^2: braking the climb within 1.5 m of the line (ArduCopter's default
+    # WPNAV_ACCEL_Z, 1 m/s^2, brakes 3 m above it)
+    f = _altitude_flight(1, WP_ACC_Z=2.5)
     f.fly_until_disarmed()
     assert f.sequence() == [(False, "STABILIZE"), (True, "GUIDED"), (True, "RTL"), (False, "RTL")]
     t_breach = f.text_time("Fence breach:")

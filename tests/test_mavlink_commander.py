@@ -57,6 +57,9 @@ def test_arm_takeoff_offboard_land_ardupilot():
 def test_px4_takeoff_with_nan_uses_mis_takeoff_alt():
     s = Stack(profile="px4")
     s.run(1.0)
+    # WP_ACC_Z 2.5 m/s^2: the take-off ends WP_RADIUS_M short of the goal and Hold stops
+    # within its braking distance, 3.25 m at 2.5 m/s^2 (3.14 m at PX4's MPC_ACC_UP_MAX 4)
+    s.session.params.set("WP_ACC_Z", 2.5)
     s.send(s.gcs.mav.param_set_encode(1, 1, b"MIS_TAKEOFF_ALT", 3.5, mavlink.MAV_PARAM_TYPE_REAL32))
     s.run(0.01)
     assert s.last["PARAM_VALUE"].param_id in ("MIS_TAKEOFF_ALT", "PILOT_TKO_ALT_M")

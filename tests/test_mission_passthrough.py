@@ -233,7 +233,10 @@ def _fly_mission(items, speed=5.0, seconds=200.0, after_s=3.0):
     s = Stack()
     s.run(1.0)
     c = s.session.commander
-    assert not c.params.update({"WP_SPD": speed})
+    # these flights are at `speed` (5 m/s, PX4's MPC_XY_CRUISE), not the ardupilot profile's
+    # default (ArduCopter's WPNAV_SPEED, 10 m/s)
+    c.params.update({"WP_SPD": speed})
+    assert c.params["WP_SPD"] == speed
     assert upload(s, with_home(items))[0].type == M.MAV_MISSION_ACCEPTED     # seqs + 1
     assert s.cmd(176, 1, 3)[0].result == M.MAV_RESULT_ACCEPTED       # AUTO, on the ground
     assert c.arm() is None

@@ -163,7 +163,8 @@ def test_tcp_link_params(vehicle):
     assert wait_vehicle_heartbeat(c) is not None
     c.mav.param_request_read_send(1, 1, b"WP_SPD", -1)
     pv = recv(c, "PARAM_VALUE", cond=lambda m: m.param_id == "WP_SPD")
-    assert pv is not None and pv.param_value == pytest.approx(5.0)
+    # ArduCopter's default WPNAV_SPEED, 1000 cm/s (libraries/AC_WPNav/AC_WPNav.cpp)
+    assert pv is not None and pv.param_value == pytest.approx(10.0)
     c.mav.param_set_send(1, 1, b"WP_SPD", 7.5, mavlink.MAV_PARAM_TYPE_REAL32)
     pv = recv(c, "PARAM_VALUE", cond=lambda m: m.param_id == "WP_SPD")
     assert pv is not None and pv.param_value == pytest.approx(7.5)

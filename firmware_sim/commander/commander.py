@@ -27,7 +27,7 @@ from firmware_sim.commander.failsafes import FAILSAFE_PARAMS, Failsafes
 from firmware_sim.commander.fence_monitor import FenceMonitor
 from firmware_sim.commander.home import Home
 from firmware_sim.commander.land_detector import LandDetector
-from firmware_sim.commander.param_defs import COMMANDER_PARAMS
+from firmware_sim.commander.param_defs import COMMANDER_PARAMS, with_profile_defaults
 from firmware_sim.commander.status import AccelEstimate, BatteryEstimate, vehicle_status
 from firmware_sim import frames
 from firmware_sim.modes.circle import Orbit
@@ -60,8 +60,9 @@ COMMANDER_TABLES = COMMANDER_PARAMS + FAILSAFE_PARAMS + FENCE_PARAMS + RALLY_PAR
 
 
 def commander_tables(profile: str) -> list:
-    """COMMANDER_TABLES, the profile's crash check and its modes' parameters (modes/registry.py)."""
-    return COMMANDER_TABLES + CRASH_PARAMS[profile] + mode_params(profile)
+    """COMMANDER_TABLES, the profile's crash check and its modes' parameters (modes/registry.py),
+    at the profile's defaults (param_defs.py PROFILE_DEFAULTS)."""
+    return with_profile_defaults(COMMANDER_TABLES + CRASH_PARAMS[profile] + mode_params(profile), profile)
 
 
 class Commander:

@@ -9,8 +9,15 @@ Older clients look for the pre-4.7 names in centimetres (QGC reads PILOT_TKOFF_A
 RTL_ALT), and PX4 clients for MIS_TAKEOFF_ALT: `PROFILE_ALIASES` lists them as
 (alias, our name, scale: alias value = ours * scale) for the MAVLink layer to expose per
 profile if it wants to.  The commander reads only the names defined here.
+
+A profile is a personality, so where the imitated autopilot's default differs from the one
+here, `PROFILE_DEFAULTS` gives that profile its own (applied by `with_profile_defaults`
+where the profile's store is built: host/session.py build_params, commander_tables); a
+parameter file or --params still overrides it.
 """
 from __future__ import annotations
+
+import dataclasses
 
 from firmware_sim.params import PARAM_TYPE_FLOAT as F, PARAM_TYPE_INT as I, ParamDef
 
@@ -139,3 +146,35 @@ PROFILE_ALIASES: dict[str, list[tuple[str, str, float]]] = {
         ("EKF2_MAG_DECL", "EST_MAG_DEC", 1.0),           # deg
     ],
 }
+
+
+# Per-profile defaults of shared parameters (our name: value in our unit), where the imitated
+# autopilot's default differs from the shared one above.  Sources (ArduCopter 4.5/4.6, PX4
+# release/1.15): docs/BEHAVIOUR.md row 41.  Where mavquad keeps its own value on purpose
+# (take-off and vertical acceptance on WP_RADIUS_M, no "0 means ..." rules, the sim-bound
+# estimator parameters) see "Where mavquad must differ" there.
+PROFILE_DEFAULTS: dict[str, dict[str, float]] = {
+    "ardupilot": {
+        "WP_SPD": 10.0,          # WPNAV_SPEED 1000 cm/s (AC_WPNav.cpp WPNAV_WP_SPEED)
+        "WP_ACC_Z": 1.0,         # WPNAV_ACCEL_Z 100 cm/s^2 (AC_WPNav.cpp WPNAV_WP_ACCEL_Z_DEFAULT)
+        "LOIT_SPEED_MS": 12.5,   # LOIT_SPEED 1250 cm/s (AC_Loiter.cpp LOITER_SPEED_DEFAULT)
+        "ANGLE_MAX_DEG": 30.0,   # ANGLE_MAX 3000 cdeg (ArduCopter config.h DEFAULT_ANGLE_MAX)
+    },
+    "px4": {
+        "RTL_ALT_M": 60.0,       # RTL_RETURN_ALT 60 m (navigator/rtl_params.c)
+        "WP_SPD_UP": 3.0,        # MPC_Z_V_AUTO_UP 3 m/s (multicopter_autonomous_params.c)
+        "WP_ACC": 3.0,           # MPC_ACC_HOR 3 m/s^2 (multicopter_autonomous_params.c)
+        "WP_ACC_Z": 4.0,         # MPC_ACC_UP_MAX 4 m/s^2 (multicopter_altitude_mode_params.c)
+        "LOIT_SPEED_MS": 10.0,   # MPC_VEL_MANUAL 10 m/s (multicopter_position_mode_params.c)
+        "LAND_SPD_MS": 0.7,      # MPC_LAND_SPEED 0.7 m/s (multicopter_takeoff_land_params.c)
+        "FS_GCS_TIMEOUT": 10.0,  # COM_DL_LOSS_T 10 s (commander/commander_params.c)
+        "ANGLE_MAX_DEG": 45.0,   # MPC_TILTMAX_AIR 45 deg (multicopter_position_control_limits_params.c)
+    },
+}
+
+
+def with_profile_defaults(defs, profile: str) -> list[ParamDef]:
+    """`defs` with the profile's PROFILE_DEFAULTS in place of the shared defaults (the
+    ParamDefs are immutable: replaced copies; the rest as they are)."""
+    own = PROFILE_DEFAULTS.get(profile, {})
+    return [dataclasses.replace(d, default=own[d.name]) if d.name in own else d for d in defs]

@@ -16,6 +16,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1
 from firmware_sim.autopilot import Autopilot
 from firmware_sim.commander.commander import Commander, commander_tables
+from firmware_sim.commander.param_defs import with_profile_defaults
 from firmware_sim.estimator import ESTIMATOR_PARAMS
 from firmware_sim.mavlink.endpoint import MavlinkEndpoint
 from firmware_sim.mavlink.param_defs import MAVLINK_PARAMS
@@ -60,12 +61,13 @@ class SessionError(RuntimeError):
 
 
 def build_params(profile: str = "ardupilot") -> ParamStore:
-    """Every parameter table the vehicle has, at its defaults (tuned gains), with the
+    """Every parameter table the vehicle has, at its defaults (tuned gains) and the profile's
+    own defaults of the shared ones (commander/param_defs.py PROFILE_DEFAULTS), with the
     profile's own inert parameters (mavlink/profile_params.py)."""
-    store = cascade_params("tuned")
+    store = cascade_params("tuned", profile)
     for table in (commander_tables(profile), MAVLINK_PARAMS, BATTERY_PARAMS, SIM_PARAMS,
                   FAILURE_PARAMS, SENSOR_PARAMS, ESTIMATOR_PARAMS, PROFILE_PARAMS.get(profile, [])):
-        store.add([d for d in table if d.name not in store])
+        store.add([d for d in with_profile_defaults(table, profile) if d.name not in store])
     return store
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from firmware_sim.airframe import TABLE_3_1, Airframe
 from firmware_sim.firmware import Firmware, FlightController, SetpointSource
 from firmware_sim.control.gains import PRESETS
+from firmware_sim.commander.param_defs import with_profile_defaults
 from firmware_sim.control.param_table import CASCADE_PARAMS
 from firmware_sim.params import ParamStore
 from firmware_sim.rate_group import period_us, validate_rates
@@ -110,11 +111,12 @@ class Vehicle:
             self.t_us += self.period_us
 
 
-def cascade_params(preset: str = "tuned") -> ParamStore:
-    """A parameter store with the cascade's table and a gain preset applied."""
+def cascade_params(preset: str = "tuned", profile: str | None = None) -> ParamStore:
+    """A parameter store with the cascade's table and a gain preset applied; `profile`: at
+    that profile's defaults (commander/param_defs.py PROFILE_DEFAULTS, e.g. the tilt limit)."""
     if preset not in PRESETS:
         raise ValueError(f"unknown gain set {preset!r}; choose from {', '.join(PRESETS)}")
-    store = ParamStore(CASCADE_PARAMS)
+    store = ParamStore(with_profile_defaults(CASCADE_PARAMS, profile) if profile else CASCADE_PARAMS)
     store.update(PRESETS[preset])
     return store
 
