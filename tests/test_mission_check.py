@@ -82,10 +82,12 @@ def test_square_distance_and_time(tmp_path):
 
 def test_change_speed_and_hold_change_the_time(tmp_path):
     base = square_rows()
-    fast = run(write_wpl(tmp_path / "a.waypoints", base)).output
+    # both at --speed 5 (WP_SPD), so that the DO_CHANGE_SPEED to 10 m/s speeds the legs up
+    # (the ardupilot profile's default is ArduCopter's WPNAV_SPEED, 10 m/s, itself)
+    fast = run("--speed", 5, write_wpl(tmp_path / "a.waypoints", base)).output
     rows = base[:2] + [(2, 178, 1, 10.0, 0, 0.0, 0.0, 0.0)] + base[2:]
     rows[4] = rows[4][:2] + (7.0,) + rows[4][3:]                              # hold 7 s
-    r = run(write_wpl(tmp_path / "b.waypoints", rows))
+    r = run("--speed", 5, write_wpl(tmp_path / "b.waypoints", rows))
     assert r.exit_code == 0, r.output
     t0 = figure(fast, r"estimated flight time ([\d.]+) s")
     t1 = figure(r.output, r"estimated flight time ([\d.]+) s")

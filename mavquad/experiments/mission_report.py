@@ -1,7 +1,8 @@
 """What a mission file would fly, for `mavquad mission check FILE`: the items as the vehicle
 would take them (read like mission_file.py reads them, checked with mission.check_item, the
 upload rule), the seq-0 home rule per profile (MissionStore.first_seq), and an estimate of
-the path length and the flight time with the commander's parameter defaults.
+the path length and the flight time with the commander's parameter defaults (the profile's:
+commander/param_defs.py PROFILE_DEFAULTS).
 
 The estimate is the firmware's own AUTO mode (firmware_sim/modes/auto.py, through the
 Commander: implicit take-off, speed caps, pass-through corners, holds, DO_JUMP repeats,
@@ -18,7 +19,7 @@ from dataclasses import dataclass, field
 
 from pymavlink.dialects.v20 import all as mavlink
 
-from firmware_sim.commander.commander import COMMANDER_TABLES, Commander
+from firmware_sim.commander.commander import Commander, commander_tables
 from firmware_sim.commander.param_defs import COMMANDER_PARAMS
 from firmware_sim.nav.geofence import POLYGON, Fence, Limits
 from firmware_sim.nav.mission import (FENCE, GLOBAL_FRAMES, MISSION, RALLY, Item, check_item,
@@ -106,7 +107,7 @@ def estimate(items: list[Item], profile: str = "ardupilot", home=None,
     armed at `home` (default: planned_home) until it ends, loiters or repeats for ever.
     rally: rally items (a .plan's), where its RTL goes by the vehicle's rule (rally.py)."""
     home = planned_home(items) if home is None else home
-    store = ParamStore(COMMANDER_TABLES)
+    store = ParamStore(commander_tables(profile))          # at the profile's defaults
     for name, value in (params or {}).items():
         store.set(name, value)
     vehicle = KinematicVehicle()
