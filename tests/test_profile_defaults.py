@@ -61,19 +61,15 @@ def test_a_client_reads_the_imitated_autopilots_defaults(profile):      # BEHAVI
         c.close()
 
 
-def test_the_other_profile_keeps_its_own_defaults():
+@pytest.mark.parametrize("profile, name, default", [("ardupilot", "RTL_ALT_M", 15.0),
+                                                    ("px4", "WP_SPD", 5.0)])
+def test_the_other_profile_keeps_its_own_defaults(profile, name, default):
     """One profile's defaults do not leak into the other: the ardupilot profile's return
     altitude stays ArduCopter's 15 m, the px4 profile's cruise speed PX4's 5 m/s."""
-    c = mavquad.connect(profile="ardupilot")
+    c = mavquad.connect(profile=profile)
     try:
         c.wait_heartbeat(timeout=2)
-        assert read(c, "RTL_ALT_M") == pytest.approx(15.0)
-    finally:
-        c.close()
-    c = mavquad.connect(profile="px4")
-    try:
-        c.wait_heartbeat(timeout=2)
-        assert read(c, "WP_SPD") == pytest.approx(5.0)
+        assert read(c, name) == pytest.approx(default)
     finally:
         c.close()
 
